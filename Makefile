@@ -1,0 +1,35 @@
+# One-command set-up: both targets create .venv on a fresh machine.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+
+.PHONY: demo test lint bench clean
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(VENV)/.installed: $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet -e .
+	touch $@
+
+$(VENV)/.installed-test: $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+demo: $(VENV)/.installed
+	$(BIN)/sixdof-id info configs/paper_robot.yaml
+	$(BIN)/sixdof-id solve configs/paper_robot.yaml data/paper_motion.csv --time 1.2 --method paper
+
+lint: $(VENV)/.installed-test
+	$(BIN)/ruff check sixdof_id tests benchmarks
+	$(BIN)/ruff format --check sixdof_id tests benchmarks
+
+test: $(VENV)/.installed-test lint
+	$(BIN)/python -m pytest -q
+
+bench: $(VENV)/.installed-test
+	$(BIN)/python benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info
