@@ -1,0 +1,339 @@
+"""Regressors and the identification of masses and principal inertias (SPEC §6).
+
+Per body B_i, with F_k, M_k the measured force and moment of hinge O_k on its outer body
+(M_k about the hinge point, world components) and k running over the children of i:
+
+- translation (world):  m_i·(a_i − g) = F_i − Σ_k F_k                 → x_i·m_i = y_i
+- rotation (body):      W_i·(J11, J22, J33)ᵀ = A_iᵀ·[M_i + c_ii × F_i − Σ_k (M_k + c_ik × F_k)]
+  with W = [[ω̇1, −ω2ω3, ω2ω3], [ω1ω3, ω̇2, −ω1ω3], [−ω1ω2, ω1ω2, ω̇3]] in body components and
+  c_ik = A_i·C_ik.
+
+``method='paper'`` gives per-direction masses m_e1, m_e2, m_e3 (Table 2) and the inertia
+solve of the stacked 3×3 W (one sample: exactly the paper's per-sample solve).
+``method='lsq'`` pools every translation row into one mass m.  Identifiability is decided
+by SVD (``regression``) against both the structural null space, found from random
+admissible joint states of the robot, and the numerical null space of the data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import regression
+from .quaternion import body_from_world, world_from_body
+
+METHODS = ("paper", "lsq")
+AXIS = ("e1", "e2", "e3")
+J_NAMES = ("J11", "J22", "J33")
+
+
+# ---------------------------------------------------------------------------------------
+# regressors
+# ---------------------------------------------------------------------------------------
+@dataclass
+class Regressors:
+    """Arrays shaped (n_samples, n_bodies, …).
+
+    x : (n, nb, 3) a_i − g, m/s², world.       y : (n, nb, 3) F_i − Σ F_k, N, world.
+    W : (n, nb, 3, 3) inertia regressor, body. t : (n, nb, 3) the rotation right side, N·m, body.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    W: np.ndarray
+    t: np.ndarray
+
+
+def inertia_regressor(omega_b: np.ndarray, omegadot_b: np.ndarray) -> np.ndarray:
+    """W(ω(i), ω̇(i)) of SPEC §6, shape (..., 3, 3), so that W·J = J·ω̇ + ω × J·ω."""
+    w1, w2, w3 = omega_b[..., 0], omega_b[..., 1], omega_b[..., 2]
+    d1, d2, d3 = omegadot_b[..., 0], omegadot_b[..., 1], omegadot_b[..., 2]
+    W = np.empty(omega_b.shape[:-1] + (3, 3))
+    W[..., 0, 0], W[..., 0, 1], W[..., 0, 2] = d1, -w2 * w3, w2 * w3
+    W[..., 1, 0], W[..., 1, 1], W[..., 1, 2] = w1 * w3, d2, -w1 * w3
+    W[..., 2, 0], W[..., 2, 1], W[..., 2, 2] = -w1 * w2, w1 * w2, d3
+    return W
+
+
+def body_wrench_sums(robot, A: np.ndarray, force: np.ndarray, moment: np.ndarray):
+    """Net hinge force (world) and net hinge moment about the centroid (body) on each body.
+
+    A (n, nb, 3, 3); force, moment (n, nb, 3) measured F_j, M_j on B_j (world, M_j about O_j).
+    Returns (y (n, nb, 3) N world, t (n, nb, 3) N·m body).
+    """
+    y = np.array(force, dtype=float, copy=True)
+    t_w = np.array(moment, dtype=float, copy=True)
+    t_w += np.cross(world_from_body(A, np.stack([j.point_child for j in robot.joints])), force)
+    for joint in robot.joints:
+        p, c = joint.parent_index, joint.child_index
+        if p < 0:
+            continue
+        y[:, p] -= force[:, c]
+        c_pk = world_from_body(A[:, p], joint.point_parent)
+        t_w[:, p] -= moment[:, c] + np.cross(c_pk, force[:, c])
+    return y, body_from_world(A, t_w)
+
+
+def regressors(robot, state, force, moment) -> Regressors:
+    """All per-body regressors at every sample (vectorized; loops only over hinges)."""
+    y, t = body_wrench_sums(robot, state.A, force, moment)
+    x = state.acc - np.asarray(robot.gravity, float)
+    return Regressors(x=x, y=y, W=inertia_regressor(state.omega_b, state.omegadot_b), t=t)
+
+
+# ---------------------------------------------------------------------------------------
+# structural identifiability
+# ---------------------------------------------------------------------------------------
+@dataclass
+class Structural:
+    """What no admissible motion can identify.
+
+    mass_dir : (nb, 3) bool, per-direction mass m_e_d structurally unidentifiable.
+    inertia_null : list of (3, k) null directions of W per body, valid for every motion.
+    reasons : (body index, parameter name) → reason in words.
+    """
+
+    mass_dir: np.ndarray
+    mass: np.ndarray
+    inertia_null: list
+    reasons: dict = field(default_factory=dict)
+
+
+def structural_analysis(robot, n_states: int = 32, seed: int = 20220499) -> Structural:
+    """Find the structural null spaces from random joint states (θ, θ̇, θ̈) ~ N(0, 1).
+
+    A direction that is null at every one of ``n_states`` generic states is null for every
+    motion (the regressors are analytic in the joint state).
+    """
+    from .simulate import joint_kinematics
+
+    nh = len(robot.joints)
+    rng = np.random.default_rng(seed)
+    th, thd, thdd = (rng.normal(size=(n_states, nh)) for _ in range(3))
+    kin = joint_kinematics(robot, th, thd, thdd)
+    A = kin["A"]
+    x = kin["acc"] - robot.gravity
+    W = inertia_regressor(body_from_world(A, kin["omega"]), body_from_world(A, kin["omegadot"]))
+    nb = robot.n_bodies
+    scale_x = np.max(np.abs(x)) or 1.0
+    mass_dir = np.max(np.abs(x), axis=0) < 1e-12 * scale_x  # (nb, 3)
+    mass = np.all(mass_dir, axis=1)
+    reasons: dict = {}
+    inertia_null = []
+    for b in range(nb):
+        name = robot.bodies[b].name
+        for d in np.flatnonzero(mass_dir[b]):
+            reasons[(b, f"m_{AXIS[d]}")] = (
+                f"structurally unidentifiable: [a − g] of {name} along {AXIS[d]}(0) is zero in "
+                f"every posture (its centroid cannot accelerate along {AXIS[d]}(0) and gravity "
+                "has no component there)"
+            )
+        if mass[b]:
+            reasons[(b, "m")] = (
+                f"structurally unidentifiable: {name}'s centroid cannot accelerate and "
+                "gravity is zero"
+            )
+        Wb = W[:, b].reshape(-1, 3)
+        sc = np.linalg.norm(Wb, axis=0)
+        Wb = np.where(sc > regression.ZERO_COLUMN * sc.max(), Wb, 0.0)
+        sc = np.where(sc > regression.ZERO_COLUMN * sc.max(), sc, 1.0)
+        _, s, Vt = np.linalg.svd(Wb / sc, full_matrices=True)
+        s_full = np.zeros(3)
+        s_full[: s.size] = s
+        null_s = Vt[s_full <= 1e-9 * max(s_full.max(), 1e-300)].T  # scaled coordinates
+        null = null_s / sc[:, None]
+        null = null / np.where(np.linalg.norm(null, axis=0) > 0, np.linalg.norm(null, axis=0), 1)
+        inertia_null.append(null)
+        involved = np.sum(null**2, axis=1) > regression.NULL_COMPONENT
+        if not involved.any():
+            continue
+        joint = robot.joints[b]
+        spin_only = joint.parent_index < 0
+        for k in np.flatnonzero(involved):
+            if spin_only:
+                ax = np.round(joint.axis_child, 6).tolist()
+                reasons[(b, J_NAMES[k])] = (
+                    f"structurally unidentifiable: {name} can only turn about its hinge axis "
+                    f"{ax} (body frame), so {J_NAMES[k]} never enters its equations of motion"
+                )
+            else:
+                reasons[(b, J_NAMES[k])] = (
+                    f"structurally unidentifiable: no motion of the hinges excites {J_NAMES[k]} "
+                    f"of {name} (a null direction of W in every posture)"
+                )
+    return Structural(mass_dir, mass, inertia_null, reasons)
+
+
+# ---------------------------------------------------------------------------------------
+# estimates
+# ---------------------------------------------------------------------------------------
+NOT_EXCITED = (
+    "not identifiable from these samples: the motion does not excite it (a null direction "
+    "of the regressor); use more samples or a richer motion"
+)
+
+
+@dataclass
+class Estimate:
+    """One identified parameter (INTERFACES "Results").  Units: kg or kg·m²."""
+
+    body: str
+    parameter: str
+    estimate: float | None
+    true: float | None
+    std: float | None
+    identifiable: bool
+    reason: str | None
+    cond: float | None
+    n_rows: int
+
+    @property
+    def abs_error(self) -> float | None:
+        if self.estimate is None or self.true is None:
+            return None
+        return self.estimate - self.true
+
+    @property
+    def rel_error(self) -> float | None:
+        if self.abs_error is None or self.true == 0:
+            return None
+        return self.abs_error / abs(self.true)
+
+    @property
+    def rel_std_pct(self) -> float | None:
+        if self.std is None or self.estimate is None or self.estimate == 0:
+            return None
+        return 100.0 * self.std / abs(self.estimate)
+
+    def record(self) -> dict:
+        """The JSON record of INTERFACES, key order as documented."""
+        return {
+            "body": self.body,
+            "parameter": self.parameter,
+            "estimate": self.estimate,
+            "true": self.true,
+            "abs_error": self.abs_error,
+            "rel_error": self.rel_error,
+            "std": self.std,
+            "identifiable": self.identifiable,
+            "reason": self.reason,
+        }
+
+
+@dataclass
+class Identification:
+    """All estimates, plus the parameter vectors used downstream (NaN: not identified)."""
+
+    method: str
+    estimates: list[Estimate]
+    masses: np.ndarray  # (nb,) pooled masses, kg
+    inertias: np.ndarray  # (nb, 3), kg·m²
+    regressions: dict  # (body index, 'mass'|'m_e1'..|'inertia') → regression.Regression
+
+    def find(self, body: str, parameter: str) -> Estimate:
+        for e in self.estimates:
+            if e.body == body and e.parameter == parameter:
+                return e
+        raise KeyError((body, parameter))
+
+
+def _finite(v) -> float | None:
+    v = float(v)
+    return v if np.isfinite(v) else None
+
+
+def _estimates_from(reg, names, b, robot, true, structural_reasons) -> list[Estimate]:
+    out = []
+    name = robot.bodies[b].name
+    for k, pname in enumerate(names):
+        ok = bool(reg.identifiable[k])
+        reason = None
+        if not ok:
+            reason = structural_reasons.get((b, pname)) if reg.structural[k] else NOT_EXCITED
+            reason = reason or NOT_EXCITED
+        out.append(
+            Estimate(
+                body=name,
+                parameter=pname,
+                estimate=_finite(reg.theta[k]) if ok else None,
+                true=None if true is None or not np.isfinite(true[k]) else float(true[k]),
+                std=_finite(reg.std[k]) if ok else None,
+                identifiable=ok,
+                reason=reason,
+                cond=_finite(reg.cond),
+                n_rows=reg.n_rows,
+            )
+        )
+    return out
+
+
+def identify(
+    robot,
+    reg: Regressors,
+    method: str = "lsq",
+    structural: Structural | None = None,
+    weights: dict | None = None,
+    dof_factor: float = 1.0,
+) -> Identification:
+    """Identify every body's mass and principal inertias from stacked regressors.
+
+    weights : optional {'trans': (n, nb, 3), 'rot': (n, nb, 3)} row weights (1/variance)
+    for weighted least squares (``noise``).  dof_factor : see ``regression.solve_normal``.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
+    if structural is None:
+        structural = structural_analysis(robot)
+    nb = robot.n_bodies
+    true_m = robot.masses()
+    true_J = robot.inertias()
+    estimates: list[Estimate] = []
+    regs: dict = {}
+    masses = np.full(nb, np.nan)
+    inertias = np.full((nb, 3), np.nan)
+    wt = None if weights is None else weights.get("trans")
+    wr = None if weights is None else weights.get("rot")
+    for b in range(nb):
+        xb = reg.x[:, b]
+        yb = reg.y[:, b]
+        wtb = None if wt is None else wt[:, b]
+        pooled_null = np.eye(1) if structural.mass[b] else None
+        r_m = regression.solve(
+            xb.reshape(-1, 1),
+            yb.reshape(-1),
+            None if wtb is None else wtb.reshape(-1),
+            pooled_null,
+            dof_factor,
+        )
+        regs[(b, "mass")] = r_m
+        masses[b] = r_m.theta[0]
+        if method == "paper":
+            for d in range(3):
+                null = np.eye(1) if structural.mass_dir[b, d] else None
+                r_d = regression.solve(
+                    xb[:, d : d + 1],
+                    yb[:, d],
+                    None if wtb is None else wtb[:, d],
+                    null,
+                    dof_factor,
+                )
+                regs[(b, f"m_{AXIS[d]}")] = r_d
+                estimates += _estimates_from(
+                    r_d, [f"m_{AXIS[d]}"], b, robot, true_m[b : b + 1], structural.reasons
+                )
+        else:
+            estimates += _estimates_from(r_m, ["m"], b, robot, true_m[b : b + 1], structural.reasons)
+        wrb = None if wr is None else wr[:, b].reshape(-1)
+        r_J = regression.solve(
+            reg.W[:, b].reshape(-1, 3),
+            reg.t[:, b].reshape(-1),
+            wrb,
+            structural.inertia_null[b],
+            dof_factor,
+        )
+        regs[(b, "inertia")] = r_J
+        inertias[b] = r_J.theta
+        estimates += _estimates_from(r_J, list(J_NAMES), b, robot, true_J[b], structural.reasons)
+    return Identification(method, estimates, masses, inertias, regs)
