@@ -324,7 +324,9 @@ def identify(
                     r_d, [f"m_{AXIS[d]}"], b, robot, true_m[b : b + 1], structural.reasons
                 )
         else:
-            estimates += _estimates_from(r_m, ["m"], b, robot, true_m[b : b + 1], structural.reasons)
+            estimates += _estimates_from(
+                r_m, ["m"], b, robot, true_m[b : b + 1], structural.reasons
+            )
         wrb = None if wr is None else wr[:, b].reshape(-1)
         r_J = regression.solve(
             reg.W[:, b].reshape(-1, 3),

@@ -320,7 +320,9 @@ def robot_from_dict(raw, source: str = "<memory>") -> Robot:
             if key not in rj:
                 ctx.fail(f"{p}.{key}", "missing required key")
             v = rj[key]
-            if not isinstance(v, str) or (v not in by_name and not (key == "parent" and v == GROUND)):
+            if not isinstance(v, str) or (
+                v not in by_name and not (key == "parent" and v == GROUND)
+            ):
                 ctx.fail(f"{p}.{key}", f"unknown body {v!r}")
         if rj["child"] in inner:
             ctx.fail(
@@ -333,7 +335,9 @@ def robot_from_dict(raw, source: str = "<memory>") -> Robot:
         inner[rj["child"]] = (k, rj)
     for i, b in enumerate(bodies):
         if b.name not in inner:
-            ctx.fail(f"bodies[{i}]", f"body {b.name!r} has no inner hinge; no joint has it as child")
+            ctx.fail(
+                f"bodies[{i}]", f"body {b.name!r} has no inner hinge; no joint has it as child"
+            )
 
     # topological order: walk each body up to the ground, detecting cycles
     depth: dict[str, int] = {}

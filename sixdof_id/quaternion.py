@@ -92,7 +92,9 @@ def dAc_dL(L: np.ndarray, c: np.ndarray) -> np.ndarray:
     out[..., :, 0] = 4.0 * l0[..., None] * c + 2.0 * np.cross(e, c)
     ec = np.sum(e * c, axis=-1)[..., None, None]
     out[..., :, 1:] = (
-        2.0 * ec * np.eye(3) + 2.0 * e[..., :, None] * c[..., None, :] - 2.0 * l0[..., None, None] * skew(c)
+        2.0 * ec * np.eye(3)
+        + 2.0 * e[..., :, None] * c[..., None, :]
+        - 2.0 * l0[..., None, None] * skew(c)
     )
     return out
 

@@ -1,0 +1,338 @@
+"""Command-line interface: thin click commands over the library (INTERFACES "Command line").
+
+Each command parses its arguments, calls one library function that returns plain data and
+renders it.  User errors (bad YAML, bad data, bad options) print one sentence on stderr and
+exit 2, without a traceback; a failed ``--expect`` exits 1.  Heavy modules are imported
+inside the commands so that ``sixdof-id --help`` starts fast.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import click
+
+EXIT_EXPECT_FAILED = 1
+EXIT_USAGE = 2
+
+
+class UserError(click.ClickException):
+    """One clear sentence for the user; exit code 2."""
+
+    exit_code = EXIT_USAGE
+
+    def show(self, file=None):
+        from rich.console import Console
+
+        Console(stderr=True, highlight=False, soft_wrap=True).print(
+            f"[bold red]error:[/] {self.message}", markup=True
+        )
+
+
+def _user_errors():
+    """The exception types that mean bad input, not a bug."""
+    from .io import DataError
+    from .model import ConfigError
+
+    errs = [DataError, ConfigError]
+    try:
+        from .io.units import UnitError
+
+        errs.append(UnitError)
+    except ImportError:  # pragma: no cover
+        pass
+    return tuple(errs)
+
+
+def _run(fn, *args, **kwargs):
+    try:
+        return fn(*args, **kwargs)
+    except _user_errors() as exc:
+        raise UserError(_escape(str(exc))) from None
+
+
+def _escape(s: str) -> str:
+    return s.replace("[", "\\[")
+
+
+def _load_robot(config: str):
+    from .model import load_robot
+
+    return _run(load_robot, config)
+
+
+def _load_data(path: str, robot, **kw):
+    from .io.load import load_samples
+
+    return _run(load_samples, path, robot, **kw)
+
+
+def write_atomic(path: str, text: str, protect: list[str]) -> None:
+    """Write ``text`` to ``path`` via a temporary file and a rename; never over an input."""
+    target = Path(path).resolve()
+    for p in protect:
+        if p and p != "-" and Path(p).exists() and Path(p).resolve() == target:
+            raise UserError(f"{path}: refusing to overwrite an input file; choose another --output")
+    if target.is_dir():
+        raise UserError(f"{path}: is a directory; expected a file path for --output")
+    if not target.parent.is_dir():
+        raise UserError(f"{path}: directory {str(target.parent)!r} does not exist")
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="sixdof-id")
+def main():
+    """Identify the inertial parameters and hinge constraint wrenches of a serial robot.
+
+    The model is Eq. (66) of Cheng et al. (Machines 10:499, 2022), rebuilt in consistent
+    Euler-parameter form (see SPEC.md).
+    """
+
+
+# ---------------------------------------------------------------------------------------
+@main.command()
+@click.argument("config", type=click.Path(dir_okay=False))
+def info(config):
+    """Print bodies with their parameters, hinges and the incidence matrix S."""
+    from rich.console import Console
+    from rich.table import Table
+
+    robot = _load_robot(config)
+    con = Console()
+    t = Table(title=f"{robot.name}: bodies (Table 1)")
+    for h in ("Body", "Length (m)", "Radius (m)", "Density (kg/m³)", "m (kg)", "J11", "J22", "J33"):
+        t.add_column(h, justify="right")
+
+    def f(v, fmt):
+        return "—" if v is None else fmt.format(v)
+
+    for b in robot.bodies:
+        J = [None] * 3 if b.inertia is None else list(b.inertia)
+        t.add_row(
+            b.name,
+            f(b.length, "{:g}"),
+            f(b.radius, "{:g}"),
+            f(b.density, "{:g}"),
+            f(b.mass, "{:.4f}"),
+            *(f(j, "{:.4f}") for j in J),
+        )
+    con.print(t)
+    h = Table(title="Hinges (revolute)")
+    for c in (
+        "Hinge",
+        "Inner",
+        "Outer",
+        "Axis (inner frame)",
+        "Axis (outer frame)",
+        "C_inner",
+        "C_outer",
+    ):
+        h.add_column(c)
+    for j in robot.joints:
+        h.add_row(
+            j.name,
+            j.parent,
+            j.child,
+            *(
+                str(list(map(float, v)))
+                for v in (j.axis_parent, j.axis_child, j.point_parent, j.point_child)
+            ),
+        )
+    con.print(h)
+    S = robot.incidence()
+    s = Table(title="Incidence matrix S (Eq. 8): +1 inner body, −1 outer body")
+    s.add_column("")
+    for j in robot.joints:
+        s.add_column(j.name, justify="right")
+    for b, row in zip(robot.bodies, S, strict=True):
+        s.add_row(b.name, *(f"{v:+d}" if v else "0" for v in row))
+    con.print(s)
+    con.print(f"gravity: {list(map(float, robot.gravity))} m/s² (world)")
+
+
+# ---------------------------------------------------------------------------------------
+@main.command()
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.argument("data", type=click.Path(dir_okay=False, allow_dash=True))
+@click.option("--time", "time_", type=float, multiple=True, help="Sample time in s (repeatable).")
+@click.option("--times", "times", help="START:STOP:STEP in s, or 'all'.")
+@click.option(
+    "--method",
+    type=click.Choice(["paper", "lsq"]),
+    help="Default: paper for one sample, lsq for several.",
+)
+@click.option(
+    "--constraints", "form", type=click.Choice(["dot", "paper"]), default="dot", show_default=True
+)
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["table", "csv", "json", "markdown"]),
+    default="table",
+    show_default=True,
+)
+@click.option("--output", "-o", help="Write the result here (atomically); '-' for stdout.")
+@click.option(
+    "--expect",
+    type=click.Path(dir_okay=False),
+    help="Reference JSON to compare with (exit 1 on drift).",
+)
+@click.option(
+    "--rtol", type=float, default=1e-6, show_default=True, help="Relative tolerance for --expect."
+)
+@click.option(
+    "--atol", type=float, default=0.0, show_default=True, help="Absolute tolerance for --expect."
+)
+@click.option(
+    "--engine",
+    type=click.Choice(["fast", "dense"]),
+    default="dense",
+    show_default=True,
+    help="fast: linear-time tree sweeps; dense: 78×78 reference solves.",
+)
+def solve(config, data, time_, times, method, form, fmt, output, expect, rtol, atol, engine):
+    """Identify masses, inertias and constraint multipliers from measured DATA."""
+    import json
+
+    from . import report
+    from .solve import run_solve
+
+    if time_ and times:
+        raise UserError("--time and --times are exclusive; give one of them")
+    robot = _load_robot(config)
+    reference = None
+    if expect:
+        try:
+            reference = json.loads(Path(expect).read_text())
+        except FileNotFoundError:
+            raise UserError(f"{expect}: file not found (--expect)") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise UserError(
+                f"{expect}: not valid JSON ({exc}); expected a `solve --format json` result"
+            ) from None
+        if not isinstance(reference, dict) or not isinstance(reference.get("parameters"), list):
+            raise UserError(
+                f"{expect}: no 'parameters' list; expected a `solve --format json` result"
+            )
+    samples = _load_data(data, robot)
+    result = _run(
+        run_solve,
+        robot,
+        samples,
+        times=list(time_) or None,
+        times_spec=times,
+        method=method,
+        form=form,
+        engine=engine,
+    )
+    out = result.to_dict()
+    text = report.render(
+        out, fmt, console=None if (output and output != "-") else _stdout_console()
+    )
+    if text is not None:
+        if output and output != "-":
+            write_atomic(output, text, [config, data, expect])
+        else:
+            click.echo(text, nl=False)
+    elif output and output != "-":
+        write_atomic(output, report.render(out, fmt), [config, data, expect])
+    if reference is not None:
+        diffs = report.compare_expected(out, reference, rtol, atol)
+        if diffs:
+            click.echo(
+                f"--expect {expect}: {len(diffs)} parameter(s) drifted beyond "
+                f"rtol={rtol:g}, atol={atol:g}:",
+                err=True,
+            )
+            for d in diffs:
+                click.echo(f"  {d}", err=True)
+            sys.exit(EXIT_EXPECT_FAILED)
+        click.echo(
+            f"--expect {expect}: all {len(reference['parameters'])} parameters match", err=True
+        )
+
+
+def _stdout_console():
+    from rich.console import Console
+
+    return Console(highlight=False)
+
+
+# ---------------------------------------------------------------------------------------
+@main.command()
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.option("--output", "-o", required=True, help="Wide CSV to write (atomically).")
+@click.option("--duration", type=float, default=2.0, show_default=True, help="s")
+@click.option("--rate", type=float, default=1000.0, show_default=True, help="Hz")
+@click.option(
+    "--motion", type=click.Choice(["paper", "multisine"]), default="paper", show_default=True
+)
+@click.option(
+    "--seed", type=int, default=0, show_default=True, help="Seed of the multisine phases."
+)
+@click.option("--amplitude", type=float, help="Multisine amplitude scale (rad).")
+@click.option(
+    "--acceleration", type=float, help="Paper motion: hinge acceleration in deg/s² (default 15)."
+)
+def simulate(config, output, duration, rate, motion, seed, amplitude, acceleration):
+    """Generate reference data by forward kinematics and recursive Newton–Euler."""
+    from . import simulate as sim
+
+    robot = _load_robot(config)
+    if duration <= 0 or rate <= 0:
+        raise UserError("--duration and --rate must be positive")
+    if not robot.has_true_parameters:
+        raise UserError(
+            f"{config}: every body needs a mass and inertia (or length, radius and density) "
+            "to simulate"
+        )
+    kw = {}
+    if motion == "multisine":
+        kw["seed"] = seed
+        if amplitude is not None:
+            kw["amplitude"] = amplitude
+    elif acceleration is not None:
+        kw["acceleration_deg"] = acceleration
+    mot = _run(sim.motion_from_name, motion, len(robot.joints), **kw)
+    samples = sim.generate(robot, mot, duration, rate)
+    if Path(output).exists() and Path(output).resolve() == Path(config).resolve():
+        raise UserError(f"{output}: refusing to overwrite an input file; choose another --output")
+    sim.write_wide_csv(samples, output)
+    click.echo(
+        f"wrote {samples.n_samples} samples of {robot.n_bodies} bodies to {output}", err=True
+    )
+
+
+# ---------------------------------------------------------------------------------------
+@main.command()
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.argument("data", type=click.Path(dir_okay=False, allow_dash=True))
+@click.option(
+    "--constraints", "form", type=click.Choice(["dot", "paper"]), default="dot", show_default=True
+)
+def check(config, data, form):
+    """Data-versus-model consistency report (SPEC §6, data check); exit 1 if inconsistent."""
+    from .checks import check_data, render_check
+
+    robot = _load_robot(config)
+    samples = _load_data(data, robot)
+    rep = _run(check_data, robot, samples, form=form)
+    click.echo(render_check(rep), nl=False)
+    if not rep.ok:
+        sys.exit(EXIT_EXPECT_FAILED)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

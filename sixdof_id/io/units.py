@@ -1,0 +1,428 @@
+"""Unit strings and their factors to SI.
+
+A unit string is one unit (``mm``, ``newton``, ``deg``) or a product and quotient of units
+with integer powers, in the spellings found in Adams files and YAML configurations:
+``N*m``, ``N·m``, ``N-m``, ``Nm``, ``newton-mm``, ``newton_mm``, ``mm/sec**2``, ``m/s^2``,
+``m/s2``, ``deg/sec``, ``m s-2``.  Lookup is exact first, then case-insensitive where the
+lower-case spelling belongs to one unit only (``MM`` is ``mm``; ``mg`` and ``Mg`` are not
+merged).
+
+Every unit carries a dimension over (length, mass, time, angle); the angle is kept as its
+own dimension so that ``deg`` and ``rad`` are told apart from dimensionless numbers.  A
+*kind* (``length``, ``torque``, ``angular_velocity`` …) is a named dimension, and
+:func:`factor` checks that the unit has the dimension of the kind.  Multiplying a value in
+the unit by the factor gives the value in SI (m, kg, s, rad, N, N·m, …).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+__all__ = [
+    "KINDS",
+    "UnitError",
+    "UnitSystem",
+    "canonical_kind",
+    "factor",
+    "kind_of",
+    "parse_unit",
+    "si_unit",
+]
+
+
+class UnitError(ValueError):
+    """A unit string is unknown or does not fit the kind asked for."""
+
+
+Dim = tuple[int, int, int, int]  # exponents of (length, mass, time, angle)
+
+_L: Dim = (1, 0, 0, 0)
+_M: Dim = (0, 1, 0, 0)
+_T: Dim = (0, 0, 1, 0)
+_A: Dim = (0, 0, 0, 1)
+_ONE: Dim = (0, 0, 0, 0)
+_FORCE: Dim = (1, 1, -2, 0)
+
+#: kind name → dimension over (length, mass, time, angle)
+KINDS: dict[str, Dim] = {
+    "dimensionless": _ONE,
+    "length": _L,
+    "mass": _M,
+    "time": _T,
+    "angle": _A,
+    "force": _FORCE,
+    "torque": (2, 1, -2, 0),
+    "velocity": (1, 0, -1, 0),
+    "acceleration": (1, 0, -2, 0),
+    "angular_velocity": (0, 0, -1, 1),
+    "angular_acceleration": (0, 0, -2, 1),
+    "frequency": (0, 0, -1, 0),
+    "inertia": (2, 1, 0, 0),
+    "stiffness": (0, 1, -2, 0),
+    "damping": (0, 1, -1, 0),
+    "density": (-3, 1, 0, 0),
+    "pressure": (-1, 1, -2, 0),
+}
+
+#: other spellings of kinds (the YAML's ``data.units`` says ``moment``)
+KIND_ALIASES: dict[str, str] = {
+    "moment": "torque",
+    "linear_velocity": "velocity",
+    "linear_acceleration": "acceleration",
+    "translational_velocity": "velocity",
+    "translational_acceleration": "acceleration",
+    "rotational_velocity": "angular_velocity",
+    "rotational_acceleration": "angular_acceleration",
+    "angular_vel": "angular_velocity",
+    "angular_acc": "angular_acceleration",
+    "none": "dimensionless",
+    "no_units": "dimensionless",
+    "unitless": "dimensionless",
+}
+
+#: SI unit of each kind, as a string (for messages and metadata)
+_SI_NAMES: dict[str, str] = {
+    "dimensionless": "1",
+    "length": "m",
+    "mass": "kg",
+    "time": "s",
+    "angle": "rad",
+    "force": "N",
+    "torque": "N*m",
+    "velocity": "m/s",
+    "acceleration": "m/s^2",
+    "angular_velocity": "rad/s",
+    "angular_acceleration": "rad/s^2",
+    "frequency": "1/s",
+    "inertia": "kg*m^2",
+    "stiffness": "N/m",
+    "damping": "N*s/m",
+    "density": "kg/m^3",
+    "pressure": "Pa",
+}
+
+_LBF = 4.4482216152605  # N, exact by definition of the pound-force
+_KGF = 9.80665  # N
+_LB = 0.45359237  # kg
+_INCH = 0.0254  # m
+_FOOT = 0.3048  # m
+
+# spelling → (factor to SI, dimension).  Exact spellings; see _lookup for case folding.
+_ATOMS: dict[str, tuple[float, Dim]] = {}
+
+
+def _add(names: str, scale: float, dim: Dim) -> None:
+    for name in names.split():
+        _ATOMS[name] = (scale, dim)
+
+
+# length
+_add("m meter meters metre metres", 1.0, _L)
+_add("mm millimeter millimeters millimetre millimetres", 1e-3, _L)
+_add("cm centimeter centimeters centimetre centimetres", 1e-2, _L)
+_add("dm decimeter decimeters", 1e-1, _L)
+_add("km kilometer kilometers kilometre kilometres", 1e3, _L)
+_add("um µm μm micron microns micrometer micrometers", 1e-6, _L)
+_add("in inch inches", _INCH, _L)
+_add("ft foot feet", _FOOT, _L)
+_add("yd yard yards", 3 * _FOOT, _L)
+_add("mi mile miles", 1609.344, _L)
+# mass
+_add("kg kilogram kilograms kilo", 1.0, _M)
+_add("g gram grams gramme", 1e-3, _M)
+_add("mg milligram milligrams", 1e-6, _M)
+_add("t tonne tonnes Mg megagram megagrams metric_ton", 1e3, _M)
+_add("lb lbs lbm pound pounds pound_mass", _LB, _M)
+_add("kpound_mass klbm", 1e3 * _LB, _M)
+_add("oz ounce ounces ounce_mass", _LB / 16, _M)
+_add("slug slugs", _LBF / _FOOT, _M)
+# time
+_add("s sec secs second seconds", 1.0, _T)
+_add("ms msec millisec millisecond milliseconds", 1e-3, _T)
+_add("us µs μs microsecond microseconds", 1e-6, _T)
+_add("min mins minute minutes", 60.0, _T)
+_add("h hr hrs hour hours", 3600.0, _T)
+# angle
+_add("rad rads radian radians", 1.0, _A)
+_add("mrad milliradian milliradians", 1e-3, _A)
+_add("deg degs degree degrees °", math.pi / 180, _A)
+_add("rev revs revolution revolutions turn turns", 2 * math.pi, _A)
+# force
+_add("N newton newtons", 1.0, _FORCE)
+_add("kN kilonewton kilonewtons kilo_newton", 1e3, _FORCE)
+_add("MN meganewton meganewtons", 1e6, _FORCE)
+_add("mN millinewton millinewtons milli_newton", 1e-3, _FORCE)
+_add("cN centinewton centinewtons centi_newton", 1e-2, _FORCE)
+_add("dyn dyne dynes", 1e-5, _FORCE)
+_add("lbf pound_force pounds_force", _LBF, _FORCE)
+_add("kip kips klbf kpound_force", 1e3 * _LBF, _FORCE)
+_add("ozf ounce_force", _LBF / 16, _FORCE)
+_add("kgf kp kilogram_force kilopond", _KGF, _FORCE)
+# written together without a separator
+_add("Nm", 1.0, KINDS["torque"])
+_add("Nmm", 1e-3, KINDS["torque"])
+_add("kNm", 1e3, KINDS["torque"])
+_add("rpm", 2 * math.pi / 60, KINDS["angular_velocity"])
+_add("Hz hertz", 1.0, KINDS["frequency"])
+_add("Pa pascal", 1.0, KINDS["pressure"])
+_add("MPa", 1e6, KINDS["pressure"])
+_add("J joule joules", 1.0, KINDS["torque"])
+_add("1 - none unitless dimensionless no_units", 1.0, _ONE)
+
+
+def _folded() -> dict[str, tuple[float, Dim]]:
+    """Lower-case spellings that belong to one unit only."""
+    seen: dict[str, set[tuple[float, Dim]]] = {}
+    for name, value in _ATOMS.items():
+        seen.setdefault(name.lower(), set()).add(value)
+    return {name: next(iter(v)) for name, v in seen.items() if len(v) == 1}
+
+
+_ATOMS_FOLDED = _folded()
+
+_SPECIAL = str.maketrans({"·": "*", "⋅": "*", "×": "*", "•": "*", "²": "^2", "³": "^3"})
+_ATOM = re.compile(r"[A-Za-z_°µμ]+|1(?![\d.])")
+_EXP = re.compile(r"(?:\*\*|\^)\s*([+-]?\d+)|([+-]?\d+)(?![\d.])")
+
+
+def _lookup(name: str) -> tuple[float, Dim] | None:
+    if name in _ATOMS:
+        return _ATOMS[name]
+    folded = _ATOMS_FOLDED.get(name.lower())
+    if folded is not None:
+        return folded
+    if "_" in name.strip("_"):
+        # newton_mm, N_m: a product written with underscores
+        total, dim = 1.0, _ONE
+        for part in name.split("_"):
+            if not part:
+                continue
+            got = _lookup(part)
+            if got is None:
+                return None
+            total *= got[0]
+            dim = _dim_add(dim, got[1])
+        return total, dim
+    return None
+
+
+def _dim_add(a: Dim, b: Dim, power: int = 1) -> Dim:
+    return tuple(x + power * y for x, y in zip(a, b, strict=True))  # type: ignore[return-value]
+
+
+def _unknown(unit: str, kind: str | None, why: str = "") -> UnitError:
+    if kind is not None:
+        msg = f"unknown {kind} unit {unit!r}"
+        if why:
+            msg += f" ({why})"
+        return UnitError(f"{msg}; expected one of {', '.join(_examples(kind))}")
+    msg = f"unknown unit {unit!r}"
+    if why:
+        msg += f" ({why})"
+    return UnitError(msg)
+
+
+def parse_unit(unit: str, kind: str | None = None) -> tuple[float, Dim]:
+    """The factor to SI and the dimension of ``unit``.
+
+    ``kind`` only names the kind in the error message.  Raises :class:`UnitError` when a
+    part of the string is not a known unit or the string is not a product and quotient of
+    units with integer powers.
+    """
+    if not isinstance(unit, str):
+        raise UnitError(f"unit must be a string, got {unit!r}" + (f" for {kind}" if kind else ""))
+    text = unit.translate(_SPECIAL).strip()
+    if text == "":
+        return 1.0, _ONE
+    total, dim = 1.0, _ONE
+    pending: str | None = None  # the operator read since the last unit
+    have_unit = False
+    pos = 0
+    while pos < len(text):
+        if text[pos].isspace():
+            pos += 1
+            continue
+        char = text[pos]
+        if char in "*/.-" and not text.startswith("**", pos):
+            if not have_unit or pending is not None:
+                raise _unknown(unit, kind, f"misplaced {char!r}")
+            pending = "/" if char == "/" else "*"
+            pos += 1
+            continue
+        m = _ATOM.match(text, pos)
+        if m is None:
+            raise _unknown(unit, kind, f"cannot read {text[pos:]!r}")
+        got = _lookup(m.group())
+        if got is None:
+            raise _unknown(unit, kind)
+        pos = m.end()
+        power = 1
+        e = _EXP.match(text, pos)
+        if e is not None:
+            power = int(e.group(1) or e.group(2))
+            pos = e.end()
+        if pending == "/":
+            power = -power
+        total *= got[0] ** power
+        dim = _dim_add(dim, got[1], power)
+        pending, have_unit = None, True
+    if pending is not None:
+        raise _unknown(unit, kind, "ends with an operator")
+    return total, dim
+
+
+def canonical_kind(kind: str) -> str:
+    """The kind name of ``kind`` or of one of its aliases (``moment`` → ``torque``)."""
+    key = kind.strip().lower().replace(" ", "_").replace("-", "_")
+    key = KIND_ALIASES.get(key, key)
+    if key not in KINDS:
+        raise UnitError(
+            f"unknown unit kind {kind!r}; expected one of {', '.join(sorted(KINDS))}"
+            f" (or {', '.join(sorted(KIND_ALIASES))})"
+        )
+    return key
+
+
+def kind_of(unit: str) -> str | None:
+    """The kind whose dimension ``unit`` has (``torque`` for ``N*m``), or None."""
+    _, dim = parse_unit(unit)
+    for name, d in KINDS.items():
+        if d == dim:
+            return name
+    return None
+
+
+_EXAMPLES: dict[str, tuple[str, ...]] = {
+    "dimensionless": ("1", "none"),
+    "length": ("m", "mm", "cm", "km", "meter", "millimeter", "inch", "foot"),
+    "mass": ("kg", "g", "tonne", "megagram", "pound_mass", "lbm", "slug"),
+    "time": ("s", "sec", "second", "ms", "millisecond", "min", "hour"),
+    "angle": ("rad", "radian", "deg", "degree", "rev"),
+    "force": ("N", "newton", "kN", "mN", "dyne", "lbf", "pound_force", "kgf", "kilogram_force"),
+    "torque": ("N*m", "N·m", "N-m", "Nm", "N*mm", "newton-meter", "newton-mm", "kN*m", "lbf*ft"),
+    "velocity": ("m/s", "mm/s", "meter/sec", "mm/sec", "in/s"),
+    "acceleration": ("m/s^2", "mm/s^2", "meter/sec**2", "mm/sec**2"),
+    "angular_velocity": ("rad/s", "deg/s", "rad/sec", "deg/sec", "rpm"),
+    "angular_acceleration": ("rad/s^2", "deg/s^2", "rad/sec**2", "deg/sec**2"),
+}
+
+
+def _examples(kind: str) -> list[str]:
+    """Some accepted spellings of ``kind``, for error messages."""
+    try:
+        name = canonical_kind(kind)
+    except UnitError:
+        return sorted(_EXAMPLES)
+    if name in _EXAMPLES:
+        return list(_EXAMPLES[name])
+    return [_SI_NAMES[name], "or any product and quotient of units with integer powers"]
+
+
+def factor(kind: str, unit: str) -> float:
+    """The factor that takes a value of ``kind`` in ``unit`` to SI.
+
+    ``factor("length", "mm")`` is 0.001, ``factor("torque", "newton-mm")`` is 0.001,
+    ``factor("angle", "deg")`` is π/180.  Raises :class:`UnitError` naming the unit string
+    and the kind when the unit is unknown or of another kind.
+    """
+    name = canonical_kind(kind)
+    scale, dim = parse_unit(unit, name)
+    if dim != KINDS[name]:
+        other = next((k for k, d in KINDS.items() if d == dim), None)
+        what = f"a {other} unit" if other else "of another dimension"
+        raise UnitError(
+            f"{unit!r} is not a {name} unit ({what}); expected one of {', '.join(_examples(name))}"
+        )
+    return scale
+
+
+def si_unit(kind: str) -> str:
+    """The SI unit of ``kind`` as a string: ``m``, ``N*m``, ``rad/s^2`` …"""
+    return _SI_NAMES[canonical_kind(kind)]
+
+
+#: how each derived kind is built from the base kinds: (kind, power) products
+_DERIVED: dict[str, tuple[tuple[str, int], ...]] = {
+    "torque": (("force", 1), ("length", 1)),
+    "velocity": (("length", 1), ("time", -1)),
+    "acceleration": (("length", 1), ("time", -2)),
+    "angular_velocity": (("angle", 1), ("time", -1)),
+    "angular_acceleration": (("angle", 1), ("time", -2)),
+    "frequency": (("time", -1),),
+    "inertia": (("mass", 1), ("length", 2)),
+    "stiffness": (("force", 1), ("length", -1)),
+    "damping": (("force", 1), ("time", 1), ("length", -1)),
+    "density": (("mass", 1), ("length", -3)),
+    "pressure": (("force", 1), ("length", -2)),
+}
+
+_BASE = ("length", "mass", "time", "angle", "force")
+
+
+@dataclass(frozen=True)
+class UnitSystem:
+    """The units of a file or a configuration: one unit string per base kind, plus any
+    derived kind given explicitly.
+
+    Derived kinds not given are built from the base ones, as Adams does: with
+    ``length: mm`` and ``force: newton`` the torque unit is ``newton*mm`` and the
+    acceleration unit ``mm/s^2``.  The force is a base kind of its own (Adams's MMKS
+    system is mm, kg, N, s, in which force is not mass·length/time²).
+    """
+
+    units: dict[str, str] = field(default_factory=dict)
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, str] | None = None) -> UnitSystem:
+        """From ``{kind: unit}`` (kinds may be aliases such as ``moment``); every unit is
+        checked against its kind here, so a bad entry fails early.  Missing base kinds
+        are SI."""
+        units = {k: _SI_NAMES[k] for k in _BASE}
+        for kind, unit in (mapping or {}).items():
+            name = canonical_kind(str(kind))
+            factor(name, str(unit))
+            units[name] = str(unit)
+        return cls(units)
+
+    def unit(self, kind: str) -> str:
+        """The unit string of ``kind`` in this system (derived ones composed)."""
+        name = canonical_kind(kind)
+        if name in self.units:
+            return self.units[name]
+        if name == "dimensionless":
+            return "1"
+        parts = []
+        for base, power in _DERIVED[name]:
+            u = self.units[base]
+            u = f"({u})" if any(c in u for c in "*/") and power != 1 else u
+            if power == 1:
+                parts.append(("*", u))
+            elif power > 0:
+                parts.append(("*", f"{u}^{power}"))
+            elif power == -1:
+                parts.append(("/", u))
+            else:
+                parts.append(("/", f"{u}^{-power}"))
+        text = ""
+        for op, u in parts:
+            text = u if not text and op == "*" else (f"1/{u}" if not text else f"{text}{op}{u}")
+        return text
+
+    def factor(self, kind: str) -> float:
+        """The factor to SI of ``kind`` in this system."""
+        name = canonical_kind(kind)
+        if name in self.units:
+            return factor(name, self.units[name])
+        if name == "dimensionless":
+            return 1.0
+        total = 1.0
+        for base, power in _DERIVED[name]:
+            total *= factor(base, self.units[base]) ** power
+        return total
+
+    def is_si(self) -> bool:
+        """True when every factor of the base kinds and of the derived kinds given is 1."""
+        return all(self.factor(k) == 1.0 for k in (*_BASE, *self.units))

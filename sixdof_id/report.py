@@ -1,0 +1,237 @@
+"""Rendering of results: rich tables, CSV, JSON and Markdown (INTERFACES "Results").
+
+Library functions return strings; only the CLI prints.  Table layouts follow the paper:
+Table 2 (identified against true, with absolute and relative error) and Table 3 (λ, one
+column per body, rows λ_i1..λ_i6), plus a diagnostics panel.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+
+FORMATS = ("table", "csv", "json", "markdown")
+PARAM_COLUMNS = (
+    "body",
+    "parameter",
+    "estimate",
+    "true",
+    "abs_error",
+    "rel_error",
+    "std",
+    "identifiable",
+    "reason",
+)
+#: how many sample times the λ tables show before summarizing
+MAX_LAMBDA_TABLES = 3
+
+
+def _num(v, fmt="{:.6g}") -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "—"
+    return fmt.format(v)
+
+
+def _pct(v) -> str:
+    return "—" if v is None else f"{100 * v:.2e} %"
+
+
+def to_json(result: dict) -> str:
+    return json.dumps(result, indent=2, allow_nan=False) + "\n"
+
+
+def to_csv(result: dict) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=PARAM_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for rec in result["parameters"]:
+        w.writerow({k: ("" if rec[k] is None else rec[k]) for k in PARAM_COLUMNS})
+    return buf.getvalue()
+
+
+def _param_rows(result: dict) -> list[list[str]]:
+    rows = []
+    for rec in result["parameters"]:
+        std = rec["std"]
+        rel_std = (
+            None
+            if std is None or not rec["estimate"]
+            else f"{100 * std / abs(rec['estimate']):.2g} %"
+        )
+        rows.append(
+            [
+                rec["body"],
+                rec["parameter"],
+                _num(rec["estimate"], "{:.10g}") if rec["identifiable"] else "not identifiable",
+                _num(rec["true"], "{:.10g}"),
+                _num(rec["abs_error"], "{:.3e}"),
+                _pct(rec["rel_error"]),
+                _num(std, "{:.3e}"),
+                rel_std or "—",
+                rec["reason"] or "",
+            ]
+        )
+    return rows
+
+
+PARAM_HEADER = ["Body", "Param", "Identified", "True", "Abs error", "Rel error", "σ", "σ %", "Note"]
+
+
+def _lambda_grid(result: dict, time: float) -> tuple[list[str], list[list[str]]]:
+    bodies: list[str] = []
+    values: dict = {}
+    for m in result["multipliers"]:
+        if m["time"] != time:
+            continue
+        if m["body"] not in bodies:
+            bodies.append(m["body"])
+        values[(m["body"], m["index"])] = m["value"]
+    rows = []
+    for k in range(1, 7):
+        rows.append([f"λ_i{k}"] + [_num(values.get((b, k)), "{:.5e}") for b in bodies])
+    return ["λ"] + [f"λ̄ ({b})" for b in bodies], rows
+
+
+def _diag_lines(result: dict) -> list[str]:
+    d = result["diagnostics"]
+    lines = [
+        f"method: {d['method']}   constraint form: {d['constraint_form']}   "
+        f"samples: {d['n_samples']}",
+        f"rank Φ_q: {d['phi_q_rank']} of {d['phi_q_rows']}"
+        + (
+            f"  (rows losing rank: {', '.join(d['phi_q_rank_deficient_rows'])})"
+            if d["phi_q_rank_deficient_rows"]
+            else ""
+        ),
+        f"data check ‖Φ_q·q̈ − ζ‖: {d['data_residual']:.3e} (relative {d['data_residual_rel']:.3e})"
+        + ("" if d["data_fits_model"] else "  — DATA DO NOT FIT THE MODEL"),
+        f"multiplier residual: {_num(d['multiplier_residual'], '{:.3e}')}"
+        + ("" if d["multipliers_valid"] else "  — λ NOT VALID (not reported)"),
+        f"closing check ‖q̈_fwd − q̈‖/‖q̈‖: {_num(d['closing_check_rel_error'], '{:.3e}')}",
+    ]
+    if d["closing_check_substitutes"]:
+        lines.append(
+            "closing check used for unidentifiable parameters (no effect on q̈): "
+            + ", ".join(d["closing_check_substitutes"])
+        )
+    if d["interpolated_times"]:
+        shown = ", ".join(f"{t:g}" for t in d["interpolated_times"][:10])
+        lines.append(f"interpolated sample times: {shown}")
+    lines += [f"note: {n}" for n in d["notes"]]
+    return lines
+
+
+def to_markdown(result: dict) -> str:
+    out = ["## Identified inertial parameters (Table 2 layout)", ""]
+    out.append("| " + " | ".join(PARAM_HEADER) + " |")
+    out.append("|" + "---|" * len(PARAM_HEADER))
+    for row in _param_rows(result):
+        out.append("| " + " | ".join(c.replace("|", "\\|") for c in row) + " |")
+    times = result["sample_times"]
+    for t in times[:MAX_LAMBDA_TABLES]:
+        header, rows = _lambda_grid(result, t)
+        out += ["", f"## Lagrange multipliers at t = {t:g} s (Table 3 layout)", ""]
+        out.append("| " + " | ".join(header) + " |")
+        out.append("|" + "---|" * len(header))
+        out += ["| " + " | ".join(r) + " |" for r in rows]
+    if len(times) > MAX_LAMBDA_TABLES:
+        out += ["", f"(λ at {len(times) - MAX_LAMBDA_TABLES} more sample times: see --format json)"]
+    out += ["", "## Diagnostics", ""]
+    out += [f"- {line}" for line in _diag_lines(result)]
+    return "\n".join(out) + "\n"
+
+
+def to_rich(result: dict, console) -> None:
+    """Print the table rendering on a rich console."""
+    from rich.panel import Panel
+    from rich.table import Table
+
+    t = Table(title="Identified inertial parameters (Table 2 layout)", header_style="bold")
+    for h in PARAM_HEADER:
+        t.add_column(
+            h, overflow="fold", justify="right" if h not in ("Body", "Param", "Note") else "left"
+        )
+    for row in _param_rows(result):
+        style = None if row[2] != "not identifiable" else "yellow"
+        t.add_row(*row, style=style)
+    console.print(t)
+    times = result["sample_times"]
+    for tm in times[:MAX_LAMBDA_TABLES]:
+        header, rows = _lambda_grid(result, tm)
+        lt = Table(title=f"Lagrange multipliers at t = {tm:g} s (Table 3 layout)")
+        for h in header:
+            lt.add_column(h, justify="right")
+        for r in rows:
+            lt.add_row(*r)
+        console.print(lt)
+    if len(times) > MAX_LAMBDA_TABLES:
+        console.print(
+            f"(λ at {len(times) - MAX_LAMBDA_TABLES} more sample times: use --format json)"
+        )
+    fits = result["diagnostics"]["data_fits_model"] and result["diagnostics"]["multipliers_valid"]
+    console.print(
+        Panel(
+            "\n".join(_diag_lines(result)),
+            title="Diagnostics",
+            border_style="green" if fits else "red",
+        )
+    )
+
+
+def render(result: dict, fmt: str, console=None) -> str | None:
+    """Render to a string (csv/json/markdown) or print a table on ``console`` (table)."""
+    if fmt == "json":
+        return to_json(result)
+    if fmt == "csv":
+        return to_csv(result)
+    if fmt == "markdown":
+        return to_markdown(result)
+    if fmt == "table":
+        if console is None:
+            from rich.console import Console
+
+            buf = io.StringIO()
+            console = Console(file=buf, width=160, force_terminal=False)
+            to_rich(result, console)
+            return buf.getvalue()
+        to_rich(result, console)
+        return None
+    raise ValueError(f"unknown format {fmt!r}; expected one of {', '.join(FORMATS)}")
+
+
+def compare_expected(result: dict, reference: dict, rtol: float, atol: float) -> list[str]:
+    """Differences between this run's parameters and a stored reference (``--expect``).
+
+    A parameter drifts when |estimate − reference| > atol + rtol·|reference|, when its
+    identifiability changed, or when it is missing from either side.  Returns one line per
+    difference; empty means the run matches.
+    """
+    mine = {(p["body"], p["parameter"]): p for p in result["parameters"]}
+    theirs = {(p["body"], p["parameter"]): p for p in reference.get("parameters", [])}
+    diffs = []
+    for key in theirs:
+        ref = theirs[key]
+        cur = mine.get(key)
+        label = f"{key[0]}.{key[1]}"
+        if cur is None:
+            diffs.append(f"{label}: in the reference but not in this run")
+            continue
+        if bool(cur["identifiable"]) != bool(ref["identifiable"]):
+            diffs.append(
+                f"{label}: identifiable is {cur['identifiable']} now, {ref['identifiable']} in "
+                "the reference"
+            )
+            continue
+        a, b = cur["estimate"], ref["estimate"]
+        if a is None and b is None:
+            continue
+        if a is None or b is None or abs(a - b) > atol + rtol * abs(b):
+            rel = "" if a is None or b is None or b == 0 else f" (relative {(a - b) / abs(b):+.3e})"
+            diffs.append(
+                f"{label}: {_num(a, '{:.10g}')} now, {_num(b, '{:.10g}')} in the reference{rel}"
+            )
+    for key in mine.keys() - theirs.keys():
+        diffs.append(f"{key[0]}.{key[1]}: in this run but not in the reference")
+    return diffs
