@@ -110,10 +110,10 @@ def info(config):
     from rich.table import Table
 
     robot = _load_robot(config)
-    con = Console()
-    t = Table(title=f"{robot.name}: bodies (Table 1)")
+    con = _stdout_console()
+    t = Table(title=f"{robot.name}: bodies (Table 1; J in kg·m², centroidal, body axes)")
     for h in ("Body", "Length (m)", "Radius (m)", "Density (kg/m³)", "m (kg)", "J11", "J22", "J33"):
-        t.add_column(h, justify="right")
+        t.add_column(h, justify="right", no_wrap=True)
 
     def f(v, fmt):
         return "—" if v is None else fmt.format(v)
@@ -152,13 +152,14 @@ def info(config):
         )
     con.print(h)
     S = robot.incidence()
-    s = Table(title="Incidence matrix S (Eq. 8): +1 inner body, −1 outer body")
+    s = Table(title="Incidence matrix S (Eq. 8)")
     s.add_column("")
     for j in robot.joints:
         s.add_column(j.name, justify="right")
     for b, row in zip(robot.bodies, S, strict=True):
         s.add_row(b.name, *(f"{v:+d}" if v else "0" for v in row))
     con.print(s)
+    con.print("S_ij = +1 where hinge O_j starts at B_i (inner body), −1 where it ends at B_i")
     con.print(f"gravity: {list(map(float, robot.gravity))} m/s² (world)")
 
 
@@ -267,7 +268,10 @@ def solve(config, data, time_, times, method, form, fmt, output, expect, rtol, a
 def _stdout_console():
     from rich.console import Console
 
-    return Console(highlight=False)
+    con = Console(highlight=False)
+    if not con.is_terminal:  # files and pipes: wide enough for the tables, no wrapping
+        con = Console(highlight=False, width=132)
+    return con
 
 
 # ---------------------------------------------------------------------------------------

@@ -51,32 +51,37 @@ def to_csv(result: dict) -> str:
     return buf.getvalue()
 
 
-def _param_rows(result: dict) -> list[list[str]]:
+def _param_rows(result: dict) -> tuple[list[list[str]], list[str]]:
+    """Table 2 rows and the footnotes (reasons) they refer to."""
     rows = []
+    notes: list[str] = []
     for rec in result["parameters"]:
         std = rec["std"]
-        rel_std = (
-            None
-            if std is None or not rec["estimate"]
-            else f"{100 * std / abs(rec['estimate']):.2g} %"
-        )
+        est = rec["estimate"]
+        rel_std = None if std is None or not est else f"{100 * std / abs(est):.2g} %"
+        if rec["identifiable"]:
+            shown = _num(est, "{:.10g}")
+        else:
+            reason = rec["reason"] or "not identifiable"
+            if reason not in notes:
+                notes.append(reason)
+            shown = f"not identifiable [{notes.index(reason) + 1}]"
         rows.append(
             [
                 rec["body"],
                 rec["parameter"],
-                _num(rec["estimate"], "{:.10g}") if rec["identifiable"] else "not identifiable",
+                shown,
                 _num(rec["true"], "{:.10g}"),
                 _num(rec["abs_error"], "{:.3e}"),
                 _pct(rec["rel_error"]),
                 _num(std, "{:.3e}"),
                 rel_std or "—",
-                rec["reason"] or "",
             ]
         )
-    return rows
+    return rows, [f"[{k + 1}] {n}" for k, n in enumerate(notes)]
 
 
-PARAM_HEADER = ["Body", "Param", "Identified", "True", "Abs error", "Rel error", "σ", "σ %", "Note"]
+PARAM_HEADER = ["Body", "Param", "Identified", "True", "Abs error", "Rel error", "σ", "σ %"]
 
 
 def _lambda_grid(result: dict, time: float) -> tuple[list[str], list[list[str]]]:
@@ -90,8 +95,20 @@ def _lambda_grid(result: dict, time: float) -> tuple[list[str], list[list[str]]]
         values[(m["body"], m["index"])] = m["value"]
     rows = []
     for k in range(1, 7):
-        rows.append([f"λ_i{k}"] + [_num(values.get((b, k)), "{:.5e}") for b in bodies])
+        rows.append([f"λ_i{k}"] + [_num(values.get((b, k)), "{:.4e}") for b in bodies])
     return ["λ"] + [f"λ̄ ({b})" for b in bodies], rows
+
+
+WRENCH_HEADER = ["Hinge", "FX (N)", "FY (N)", "FZ (N)", "MX (N·m)", "MY (N·m)", "MZ (N·m)"]
+
+
+def _wrench_rows(result: dict, time: float) -> list[list[str]]:
+    keys = ("FX", "FY", "FZ", "MX", "MY", "MZ")
+    return [
+        [w["hinge"]] + [_num(w[k], "{:.4e}") for k in keys]
+        for w in result["constraint_wrenches"]
+        if w["time"] == time
+    ]
 
 
 def _diag_lines(result: dict) -> list[str]:
@@ -127,8 +144,11 @@ def to_markdown(result: dict) -> str:
     out = ["## Identified inertial parameters (Table 2 layout)", ""]
     out.append("| " + " | ".join(PARAM_HEADER) + " |")
     out.append("|" + "---|" * len(PARAM_HEADER))
-    for row in _param_rows(result):
+    rows, notes = _param_rows(result)
+    for row in rows:
         out.append("| " + " | ".join(c.replace("|", "\\|") for c in row) + " |")
+    if notes:
+        out += [""] + [f"{n}  " for n in notes]
     times = result["sample_times"]
     for t in times[:MAX_LAMBDA_TABLES]:
         header, rows = _lambda_grid(result, t)
@@ -136,6 +156,9 @@ def to_markdown(result: dict) -> str:
         out.append("| " + " | ".join(header) + " |")
         out.append("|" + "---|" * len(header))
         out += ["| " + " | ".join(r) + " |" for r in rows]
+        out += ["", f"## Ideal hinge constraint wrenches at t = {t:g} s (world, on the outer body)"]
+        out += ["", "| " + " | ".join(WRENCH_HEADER) + " |", "|" + "---|" * len(WRENCH_HEADER)]
+        out += ["| " + " | ".join(r) + " |" for r in _wrench_rows(result, t)]
     if len(times) > MAX_LAMBDA_TABLES:
         out += ["", f"(λ at {len(times) - MAX_LAMBDA_TABLES} more sample times: see --format json)"]
     out += ["", "## Diagnostics", ""]
@@ -145,6 +168,7 @@ def to_markdown(result: dict) -> str:
 
 def to_rich(result: dict, console) -> None:
     """Print the table rendering on a rich console."""
+    from rich.markup import escape
     from rich.panel import Panel
     from rich.table import Table
 
@@ -153,19 +177,30 @@ def to_rich(result: dict, console) -> None:
         t.add_column(
             h, overflow="fold", justify="right" if h not in ("Body", "Param", "Note") else "left"
         )
-    for row in _param_rows(result):
-        style = None if row[2] != "not identifiable" else "yellow"
-        t.add_row(*row, style=style)
+    rows, notes = _param_rows(result)
+    for row in rows:
+        style = "yellow" if row[2].startswith("not identifiable") else None
+        t.add_row(*(escape(c) for c in row), style=style)
     console.print(t)
+    for n in notes:
+        console.print(escape(n), highlight=False)
     times = result["sample_times"]
     for tm in times[:MAX_LAMBDA_TABLES]:
         header, rows = _lambda_grid(result, tm)
         lt = Table(title=f"Lagrange multipliers at t = {tm:g} s (Table 3 layout)")
         for h in header:
-            lt.add_column(h, justify="right")
+            lt.add_column(h, justify="right", no_wrap=True)
         for r in rows:
             lt.add_row(*r)
         console.print(lt)
+        wt = Table(
+            title=f"Ideal hinge constraint wrenches at t = {tm:g} s (world, on the outer body)"
+        )
+        for h in WRENCH_HEADER:
+            wt.add_column(h, justify="right", no_wrap=True)
+        for r in _wrench_rows(result, tm):
+            wt.add_row(*r)
+        console.print(wt)
     if len(times) > MAX_LAMBDA_TABLES:
         console.print(
             f"(λ at {len(times) - MAX_LAMBDA_TABLES} more sample times: use --format json)"

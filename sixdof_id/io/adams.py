@@ -37,6 +37,7 @@ helps, the line.
 
 from __future__ import annotations
 
+import io
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -417,22 +418,24 @@ def _parse_xrf(path: Path) -> tuple[_XrfHandler, str | None]:
     parser.EndElementHandler = h.end
     parser.CharacterDataHandler = h.text
     truncated = None
+    final = False
     with open(path, "rb") as fh:
         try:
             while True:
                 chunk = fh.read(_CHUNK)
                 if not chunk:
+                    final = True
                     parser.Parse(b"", True)
                     break
                 parser.Parse(chunk, False)
         except expat.ExpatError as exc:
-            code = expat.ErrorString(exc.code)
-            at_end = exc.code == expat.errors.codes[expat.errors.XML_ERROR_NO_ELEMENTS]
-            if at_end and h.depth_results and any(a.order for a in h.analyses):
+            if final and h.depth_results and any(a.order for a in h.analyses):
+                # an unfinished run: the file stops inside its elements
                 truncated = f"the file ends at line {exc.lineno} before its closing tags"
             else:
+                what = expat.ErrorString(exc.code)
                 raise _err(
-                    path, f"not well-formed XML ({code}) at column {exc.offset + 1}", exc.lineno
+                    path, f"not well-formed XML ({what}) at column {exc.offset + 1}", exc.lineno
                 ) from None
     if not h.depth_results:
         raise _err(path, "not an Adams XRF results file (no <Results> element)")
@@ -730,6 +733,19 @@ def _numeric_block(
     if not body:
         raise _err(path, "no data lines after the header", first)
     width = ncols if ncols is not None else len(body[0].split("\t"))
+    try:
+        fast = pd.read_csv(
+            io.StringIO("\n".join(body)),
+            sep="\t",
+            header=None,
+            names=list(range(width)),
+            dtype=float,
+            skip_blank_lines=False,
+            engine="c",
+        )
+        return fast.to_numpy(dtype=float), width
+    except (ValueError, pd.errors.ParserError):
+        pass  # find the line at fault below
     rows = []
     for k, line in enumerate(body):
         parts = line.split("\t")

@@ -321,6 +321,10 @@ def _examples(kind: str) -> list[str]:
     return [_SI_NAMES[name], "or any product and quotient of units with integer powers"]
 
 
+def _a(word: str) -> str:
+    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
+
+
 def factor(kind: str, unit: str) -> float:
     """The factor that takes a value of ``kind`` in ``unit`` to SI.
 
@@ -332,9 +336,9 @@ def factor(kind: str, unit: str) -> float:
     scale, dim = parse_unit(unit, name)
     if dim != KINDS[name]:
         other = next((k for k, d in KINDS.items() if d == dim), None)
-        what = f"a {other} unit" if other else "of another dimension"
+        what = f"{_a(other)} unit" if other else "of another dimension"
         raise UnitError(
-            f"{unit!r} is not a {name} unit ({what}); expected one of {', '.join(_examples(name))}"
+            f"{unit!r} is not {_a(name)} unit ({what}); expected one of {', '.join(_examples(name))}"
         )
     return scale
 

@@ -693,10 +693,11 @@ class _WideReader:
             usecols=self.raw,
             keep_default_na=False,
             na_values=list(_NAN_SPELLINGS),
-            float_precision="round_trip",
             skip_blank_lines=True,
             encoding="utf-8-sig",
         )
+        if int(pd.__version__.split(".")[0]) < 3:  # pandas 3 parses floats exactly already
+            kw["float_precision"] = "round_trip"
         offset = 0
         try:
             if stream:
