@@ -231,14 +231,17 @@ def test_bad_units(tmp_path, robot, frame, units, match):
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_read_for_robot_uses_the_data_block(tmp_path, samples, frame, engine):
+    """Time in ms with the rates given per second explicitly (else they would be per ms)."""
     f = frame.rename(columns={"time": "t [ms]", **{c: c.replace("B2.", "Tip.") for c in frame}})
     f["t [ms]"] = samples.time * 1e3
-    robot = make_robot({"time": "t [ms]", "units": {"time": "ms"}, "columns": {"B2": "Tip"}})
-    assert data_options(robot) == {
-        "columns": {"B2": "Tip"},
-        "time_column": "t [ms]",
-        "units": {"time": "ms"},
+    units = {
+        "time": "ms",
+        "acceleration": "m/s^2",
+        "angular_velocity": "rad/s",
+        "angular_acceleration": "rad/s^2",
     }
+    robot = make_robot({"time": "t [ms]", "units": units, "columns": {"B2": "Tip"}})
+    assert data_options(robot) == {"columns": {"B2": "Tip"}, "time_column": "t [ms]", "units": units}
     got = read_for_robot(write(tmp_path, f), robot, engine=engine)
     np.testing.assert_allclose(got.time, samples.time, rtol=1e-15, atol=0)
     for g in list(GROUPS)[1:]:
@@ -489,7 +492,7 @@ def test_row_with_wrong_number_of_fields(tmp_path, robot, frame, engine, extra):
     path.write_text("\n".join(lines) + "\n")
     n = len(frame.columns)
     if engine == "pandas" and extra < 0:  # pandas pads short rows: the cell is missing
-        match = r"data row 6, column 'B2\.WDZ': value is NaN; expected a finite number"
+        match = r"data row 6, column 'B2\.WDZ': empty cell; expected a number"
     else:
         match = rf"ragged\.csv: line 7: has {n + extra} fields; expected {n} like the header"
     with pytest.raises(DataError, match=match):

@@ -773,7 +773,7 @@ def _numeric_block(
             for j, tok in enumerate(parts):
                 if tok and not _is_number(tok):
                     raise _err(
-                        path, f"field {j + 1} is {tok!r}, not a number", first + k + 1
+                        path, f"field {j + 1} is {str(tok)!r}, not a number", first + k + 1
                     ) from None
         raise
     return values, width

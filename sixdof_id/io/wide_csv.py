@@ -361,7 +361,7 @@ def _unit_factors(units, source: str) -> tuple[dict[str, float], str]:
         try:
             given[kind] = float(factor(kind, unit.strip()))
         except (ValueError, KeyError) as exc:
-            msg = str(exc).strip("'\"")
+            msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
             raise ConfigError(f"{source}: data.units.{kind}: {msg}") from None
     base = {k: given.get(k, 1.0) for k in _SI}
     out = {"time": base["time"]}
@@ -592,6 +592,7 @@ class _WideReader:
             quoted_strings_can_be_null=True,
         )
         offset = 0
+        reader = None
         try:
             if stream:
                 reader = pacsv.open_csv(
@@ -600,17 +601,14 @@ class _WideReader:
                     parse_options=parse,
                     convert_options=convert,
                 )
-                parts = iter(reader)
+                parts = reader
             else:
-                table = pacsv.read_csv(
-                    self.input.source(), parse_options=parse, convert_options=convert
-                )
-                parts = iter([table])
-            while True:
-                try:
-                    part = next(parts)
-                except StopIteration:
-                    break
+                parts = [
+                    pacsv.read_csv(
+                        self.input.source(), parse_options=parse, convert_options=convert
+                    )
+                ]
+            for part in parts:
                 cols = [part.column(i) for i in range(len(self.raw))]
                 for name, col in zip(self.needed, cols, strict=True):
                     if col.null_count:
@@ -625,6 +623,9 @@ class _WideReader:
             if ragged:
                 raise self._ragged_error(ragged[0]) from None
             raise self._pyarrow_diagnosis(exc) from None
+        finally:
+            if reader is not None:
+                reader.close()
 
     def _ragged_error(self, row) -> DataError:
         line = row.number
@@ -689,38 +690,41 @@ class _WideReader:
     def _pandas_batches(self, stream: bool, chunksize: int | None) -> Iterator[list[np.ndarray]]:
         import pandas as pd
 
+        # every column is parsed (usecols=None): only then does pandas refuse a row with
+        # too many fields, which would otherwise shift silently
         kw = dict(
-            usecols=self.raw,
             keep_default_na=False,
             na_values=list(_NAN_SPELLINGS),
             skip_blank_lines=True,
             encoding="utf-8-sig",
+            low_memory=False,
         )
         if int(pd.__version__.split(".")[0]) < 3:  # pandas 3 parses floats exactly already
             kw["float_precision"] = "round_trip"
         offset = 0
         try:
-            if stream:
-                frames = pd.read_csv(self.input.source(), chunksize=chunksize, **kw)
-            else:
-                frames = iter([pd.read_csv(self.input.source(), **kw)])
-            for frame in frames:
-                series = [frame[r] for r in self.raw]
-                odd = [s.dtype.kind not in "iuf" for s in series]
-                if any(odd):
-                    # NaN here is a NaN spelling (na_values); "" is an empty cell
-                    texts = [
-                        s.astype(object).where(s.notna(), "nan").astype(str)
-                        for s, o in zip(series, odd, strict=True)
-                        if o
-                    ]
-                    names = [n for n, o in zip(self.needed, odd, strict=True) if o]
-                    bad = _first_bad_cells(texts, names)
-                    if bad is None:  # pragma: no cover - text that pandas cannot classify
-                        bad = (0, self.needed[odd.index(True)], "invalid value")
-                    raise self._cell_error(offset + bad[0], bad[1], bad[2])
-                yield [s.to_numpy(dtype=float) for s in series]
-                offset += len(frame)
+            with pd.read_csv(
+                self.input.source(), chunksize=chunksize if stream else None, iterator=True, **kw
+            ) as frames:
+                for frame in frames:
+                    if len(frame) == 0:
+                        continue
+                    series = [frame[r] for r in self.raw]
+                    odd = [s.dtype.kind not in "iuf" for s in series]
+                    if any(odd):
+                        # NaN here is a NaN spelling (na_values); "" is an empty cell
+                        texts = [
+                            s.astype(object).where(s.notna(), "nan").astype(str)
+                            for s, o in zip(series, odd, strict=True)
+                            if o
+                        ]
+                        names = [n for n, o in zip(self.needed, odd, strict=True) if o]
+                        bad = _first_bad_cells(texts, names)
+                        if bad is None:  # pragma: no cover - text that pandas cannot classify
+                            bad = (0, names[0], "invalid value")
+                        raise self._cell_error(offset + bad[0], bad[1], bad[2])
+                    yield [s.to_numpy(dtype=float) for s in series]
+                    offset += len(frame)
         except pd.errors.ParserError as exc:
             m = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
             if m is None:
@@ -797,7 +801,7 @@ class _WideReader:
             )
         noted = dev > QUAT_SILENT_TOL
         counts = noted.sum(axis=0)
-        maxima = np.where(noted, dev, 0.0).max(axis=0)
+        maxima = np.where(noted, dev, 0.0).max(axis=0, initial=0.0)
         self.quat_count += counts
         self.quat_max = np.maximum(self.quat_max, maxima)
         arrays["quaternion"] = q / norm[..., None]
