@@ -269,6 +269,42 @@ def _estimates_from(reg, names, b, robot, true, structural_reasons) -> list[Esti
     return out
 
 
+def normal_statistics(reg: Regressors, weights: dict | None = None) -> dict:
+    """Sufficient statistics of every per-body least-squares problem, vectorized.
+
+    Returns {group: (YtY, Ytb, btb, n_rows)} with arrays over bodies: group 'm_e1'..'m_e3'
+    (per direction), 'mass' (pooled) with YtY, Ytb, btb of shape (nb, 1, 1), (nb, 1), (nb,),
+    and 'inertia' with (nb, 3, 3), (nb, 3), (nb,).  Statistics of chunks add up
+    (:func:`add_statistics`), so long records need memory independent of their length.
+    weights : optional {'trans': (n, nb, 3), 'rot': (n, nb, 3)} row weights (1/variance).
+    """
+    n = reg.x.shape[0]
+    wt = None if weights is None else weights.get("trans")
+    wr = None if weights is None else weights.get("rot")
+    xw = reg.x if wt is None else reg.x * wt
+    xx = np.einsum("nbd,nbd->bd", xw, reg.x)
+    xy = np.einsum("nbd,nbd->bd", xw, reg.y)
+    yy = np.einsum("nbd,nbd->bd", reg.y if wt is None else reg.y * wt, reg.y)
+    stats = {f"m_{AXIS[d]}": (xx[:, d, None, None], xy[:, d, None], yy[:, d], n) for d in range(3)}
+    stats["mass"] = (xx.sum(1)[:, None, None], xy.sum(1)[:, None], yy.sum(1), 3 * n)
+    Ww = reg.W if wr is None else reg.W * wr[..., None]
+    tw = reg.t if wr is None else reg.t * wr
+    stats["inertia"] = (
+        np.einsum("nbki,nbkj->bij", Ww, reg.W),
+        np.einsum("nbki,nbk->bi", Ww, reg.t),
+        np.einsum("nbk,nbk->b", tw, reg.t),
+        3 * n,
+    )
+    return stats
+
+
+def add_statistics(a: dict | None, b: dict) -> dict:
+    """Sum of two :func:`normal_statistics` results (``a`` may be None)."""
+    if a is None:
+        return b
+    return {k: tuple(x + y for x, y in zip(a[k], b[k], strict=True)) for k in b}
+
+
 def identify(
     robot,
     reg: Regressors,
@@ -282,6 +318,19 @@ def identify(
     weights : optional {'trans': (n, nb, 3), 'rot': (n, nb, 3)} row weights (1/variance)
     for weighted least squares (``noise``).  dof_factor : see ``regression.solve_normal``.
     """
+    return identify_from_statistics(
+        robot, normal_statistics(reg, weights), method, structural, dof_factor
+    )
+
+
+def identify_from_statistics(
+    robot,
+    stats: dict,
+    method: str = "lsq",
+    structural: Structural | None = None,
+    dof_factor: float = 1.0,
+) -> Identification:
+    """:func:`identify` from accumulated :func:`normal_statistics` (streaming)."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
     if structural is None:
@@ -293,48 +342,28 @@ def identify(
     regs: dict = {}
     masses = np.full(nb, np.nan)
     inertias = np.full((nb, 3), np.nan)
-    wt = None if weights is None else weights.get("trans")
-    wr = None if weights is None else weights.get("rot")
+
+    def solve(group, b, null):
+        YtY, Ytb, btb, n = stats[group]
+        return regression.solve_normal(YtY[b], Ytb[b], float(btb[b]), n, null, dof_factor)
+
     for b in range(nb):
-        xb = reg.x[:, b]
-        yb = reg.y[:, b]
-        wtb = None if wt is None else wt[:, b]
-        pooled_null = np.eye(1) if structural.mass[b] else None
-        r_m = regression.solve(
-            xb.reshape(-1, 1),
-            yb.reshape(-1),
-            None if wtb is None else wtb.reshape(-1),
-            pooled_null,
-            dof_factor,
-        )
+        r_m = solve("mass", b, np.eye(1) if structural.mass[b] else None)
         regs[(b, "mass")] = r_m
         masses[b] = r_m.theta[0]
         if method == "paper":
             for d in range(3):
-                null = np.eye(1) if structural.mass_dir[b, d] else None
-                r_d = regression.solve(
-                    xb[:, d : d + 1],
-                    yb[:, d],
-                    None if wtb is None else wtb[:, d],
-                    null,
-                    dof_factor,
-                )
-                regs[(b, f"m_{AXIS[d]}")] = r_d
+                group = f"m_{AXIS[d]}"
+                r_d = solve(group, b, np.eye(1) if structural.mass_dir[b, d] else None)
+                regs[(b, group)] = r_d
                 estimates += _estimates_from(
-                    r_d, [f"m_{AXIS[d]}"], b, robot, true_m[b : b + 1], structural.reasons
+                    r_d, [group], b, robot, true_m[b : b + 1], structural.reasons
                 )
         else:
             estimates += _estimates_from(
                 r_m, ["m"], b, robot, true_m[b : b + 1], structural.reasons
             )
-        wrb = None if wr is None else wr[:, b].reshape(-1)
-        r_J = regression.solve(
-            reg.W[:, b].reshape(-1, 3),
-            reg.t[:, b].reshape(-1),
-            wrb,
-            structural.inertia_null[b],
-            dof_factor,
-        )
+        r_J = solve("inertia", b, structural.inertia_null[b])
         regs[(b, "inertia")] = r_J
         inertias[b] = r_J.theta
         estimates += _estimates_from(r_J, list(J_NAMES), b, robot, true_J[b], structural.reasons)

@@ -7,6 +7,7 @@ two-body robot; data rows are 1-based and exclude the header (see the module doc
 
 from __future__ import annotations
 
+import csv
 import gzip
 import math
 import subprocess
@@ -38,7 +39,13 @@ ROBOT_RAW = {
         {"name": "B2", "length": 0.5, "radius": 0.05, "density": 7801},
     ],
     "joints": [
-        {"name": "O1", "parent": "ground", "child": "B1", "axis": [0, 0, 1], "child_axis": [1, 0, 0]},
+        {
+            "name": "O1",
+            "parent": "ground",
+            "child": "B1",
+            "axis": [0, 0, 1],
+            "child_axis": [1, 0, 0],
+        },
         {"name": "O2", "parent": "B1", "child": "B2", "axis": [0, 1, 0], "child_axis": [0, 1, 0]},
     ],
 }
@@ -126,6 +133,16 @@ def test_extra_columns_ignored_and_order_free(tmp_path, robot, samples, frame, e
 
 
 @pytest.mark.parametrize("engine", ENGINES)
+def test_spaces_after_commas_and_quoted_cells(tmp_path, robot, samples, frame, engine):
+    path = tmp_path / "spaced.csv"
+    path.write_text(frame.to_csv(index=False).replace(",", ", "))
+    assert_same(read_wide_csv(path, robot, engine=engine), samples)
+    path = tmp_path / "quoted.csv"
+    frame.to_csv(path, index=False, quoting=csv.QUOTE_ALL)
+    assert_same(read_wide_csv(path, robot, engine=engine), samples)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 def test_body_order_follows_the_robot(tmp_path, samples, frame, engine):
     """Bodies come in robot order (topological), not in the order of the file."""
     raw = dict(ROBOT_RAW, bodies=ROBOT_RAW["bodies"][::-1])  # YAML lists B2 first
@@ -162,8 +179,14 @@ def test_column_overrides(tmp_path, robot, samples, frame, engine):
         ({"B1": {"FX": 3}}, r"data\.columns\.B1\.FX: expected a column name, got 3"),
         ({"B1": 5}, r"data\.columns\.B1: expected a prefix string or a mapping"),
         ({"B1": {"FX": "a", "force": ["a", "b", "c"]}}, r"channel 'FX' is already named"),
-        ({"B1": {"FX": "B2.FX"}}, r"file column 'B2\.FX' would be read both as B1\.FX and as B2\.FX"),
-        ({"B1": {"WX": "time"}}, r"file column 'time' would be read both as the time and as B1\.WX"),
+        (
+            {"B1": {"FX": "B2.FX"}},
+            r"file column 'B2\.FX' would be read both as B1\.FX and as B2\.FX",
+        ),
+        (
+            {"B1": {"WX": "time"}},
+            r"file column 'time' would be read both as the time and as B1\.WX",
+        ),
         (["B1"], r"data\.columns: expected a mapping body → column names"),
     ],
 )
@@ -241,7 +264,11 @@ def test_read_for_robot_uses_the_data_block(tmp_path, samples, frame, engine):
         "angular_acceleration": "rad/s^2",
     }
     robot = make_robot({"time": "t [ms]", "units": units, "columns": {"B2": "Tip"}})
-    assert data_options(robot) == {"columns": {"B2": "Tip"}, "time_column": "t [ms]", "units": units}
+    assert data_options(robot) == {
+        "columns": {"B2": "Tip"},
+        "time_column": "t [ms]",
+        "units": units,
+    }
     got = read_for_robot(write(tmp_path, f), robot, engine=engine)
     np.testing.assert_allclose(got.time, samples.time, rtol=1e-15, atol=0)
     for g in list(GROUPS)[1:]:

@@ -450,7 +450,7 @@ def _model_name(title: str | None) -> str | None:
 
 
 def _component_unit(
-    path: Path, comp: _Component, system: UnitSystem
+    path: Path, comp: _Component, system: UnitSystem, problem: str | None
 ) -> tuple[str, float, str | None]:
     """(unit string as found, factor to SI, kind) of one XRF component."""
     for attr in (comp.unit_attr, comp.kind_attr):
@@ -462,6 +462,8 @@ def _component_unit(
         except UnitError:
             kind = None
         if kind is not None:
+            if problem is not None:
+                raise _err(path, f"component {comp.entity}.{comp.name}: {problem}", comp.line)
             try:
                 return system.unit(kind), system.factor(kind), kind
             except UnitError as exc:
@@ -474,7 +476,10 @@ def _component_unit(
     return "", 1.0, "dimensionless"
 
 
-def _xrf_units(path: Path, found: Mapping[str, str], notes: list[str]) -> UnitSystem:
+def _xrf_units(path: Path, found: Mapping[str, str]) -> tuple[UnitSystem, str | None]:
+    """The unit system of ``<Units>`` (force in newton where absent, as in the fixtures),
+    and the problem with it, if any: it matters only to components that name a kind
+    instead of a unit, so it is raised there."""
     mapping = {}
     for key, value in found.items():
         try:
@@ -482,12 +487,11 @@ def _xrf_units(path: Path, found: Mapping[str, str], notes: list[str]) -> UnitSy
         except UnitError:
             continue  # an attribute that is not a unit kind
         mapping[kind] = value
-    if "force" not in mapping:
-        mapping["force"] = "newton"
+    mapping.setdefault("force", "newton")
     try:
-        return UnitSystem.from_mapping(mapping)
+        return UnitSystem.from_mapping(mapping), None
     except UnitError as exc:
-        raise _err(path, f"<Units>: {exc}") from None
+        return UnitSystem.from_mapping(None), f"<Units>: {exc}"
 
 
 def read_xrf(
@@ -580,7 +584,7 @@ def read_xrf(
     if unclaimed:
         notes.append(f"{unclaimed} step value(s) belong to no declared component; not read")
 
-    system = _xrf_units(path, an.units, notes)
+    system, units_problem = _xrf_units(path, an.units)
     time_comp = next(
         (c for c in an.components if c.entity.lower() == "time" and c.name.upper() == "TIME"),
         None,
@@ -631,7 +635,7 @@ def read_xrf(
             col = f"{elabel}.{comp.name}"
         if col in column_units:
             raise _err(path, f"two components are both named {col!r}", comp.line)
-        unit, scale, kind = _component_unit(path, comp, system)
+        unit, scale, kind = _component_unit(path, comp, system, units_problem)
         columns.append(col)
         col_index.append(comp.id - 1)
         column_units[col] = unit
@@ -705,17 +709,10 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def _read_lines(path: Path, limit: int | None = None) -> list[str]:
+def _read_lines(path: Path) -> list[str]:
     try:
         with open(path, encoding="utf-8", errors="replace", newline="") as fh:
-            if limit is None:
-                return fh.read().splitlines()
-            out = []
-            for line in fh:
-                out.append(line.rstrip("\r\n"))
-                if len(out) >= limit:
-                    break
-            return out
+            return fh.read().splitlines()
     except OSError as exc:
         raise DataError(f"{path}: cannot be read ({exc.strerror})") from None
 
@@ -725,13 +722,15 @@ def _numeric_block(
 ) -> tuple[np.ndarray, int]:
     """Tab-separated numbers from line index ``first`` to the last non-blank line.
 
-    Returns (array of shape (rows, fields), number of fields); empty fields are NaN."""
+    ``ncols``: the number of fields the header declares; None: as many as the first data
+    line has.  Returns (array of shape (rows, fields), number of fields); empty fields are
+    NaN.  Reading is vectorized (pandas); a bad line is looked for only on failure."""
     end = len(lines)
     while end > first and not lines[end - 1].strip():
         end -= 1
     body = lines[first:end]
     if not body:
-        raise _err(path, "no data lines after the header", first)
+        raise _err(path, "no data lines after the header", first + 1)
     width = ncols if ncols is not None else len(body[0].split("\t"))
     try:
         fast = pd.read_csv(
@@ -755,11 +754,8 @@ def _numeric_block(
         elif len(parts) > width:
             extra = [p for p in parts[width:] if p.strip()]
             if extra:
-                raise _err(
-                    path,
-                    f"{len(parts)} fields where the header has {width}",
-                    first + k + 1,
-                )
+                where = "the header has" if ncols is not None else "the first data line has"
+                raise _err(path, f"{len(parts)} fields where {where} {width}", first + k + 1)
             parts = parts[:width]
         rows.append(parts)
     arr = np.array(rows, dtype=object)
@@ -1008,7 +1004,7 @@ def read_table_export(
         raise _err(path, "no numbers in the data lines", data_at + 1)
     partial = np.isnan(values[:, ~empty_cols])
     if partial.any():
-        r, c = np.argwhere(partial)[0]
+        r = int(np.argwhere(partial)[0][0])
         raise _err(path, "a data field is empty where other lines have a number", data_at + r + 1)
 
     labels = [(j, x) for j, x in enumerate(header) if x]

@@ -29,8 +29,11 @@ def load_samples(path: str, robot, **kw):
             os.unlink(tmp)
     from .detect import sniff_format
 
+    time_column = (robot.data or {}).get("time", "time")
     try:
-        fmt = sniff_format(path)
+        fmt = sniff_format(
+            path, time_column=time_column if isinstance(time_column, str) else "time"
+        )
     except DataError:
         raise
     except ValueError as exc:

@@ -170,7 +170,7 @@ _add("Hz hertz", 1.0, KINDS["frequency"])
 _add("Pa pascal", 1.0, KINDS["pressure"])
 _add("MPa", 1e6, KINDS["pressure"])
 _add("J joule joules", 1.0, KINDS["torque"])
-_add("1 - none unitless dimensionless no_units", 1.0, _ONE)
+_add("1 none unitless dimensionless no_units", 1.0, _ONE)
 
 
 def _folded() -> dict[str, tuple[float, Dim]]:
@@ -338,7 +338,8 @@ def factor(kind: str, unit: str) -> float:
         other = next((k for k, d in KINDS.items() if d == dim), None)
         what = f"{_a(other)} unit" if other else "of another dimension"
         raise UnitError(
-            f"{unit!r} is not {_a(name)} unit ({what}); expected one of {', '.join(_examples(name))}"
+            f"{unit!r} is not {_a(name)} unit ({what}); "
+            f"expected one of {', '.join(_examples(name))}"
         )
     return scale
 

@@ -120,10 +120,12 @@ def read_wide_csv(
           name, or a group (``quaternion``, ``force``, ``moment``, ``acc``, ``omega``,
           ``omegadot``) mapped to the list of its 4 or 3 column names in order.
 
-        Example: ``{'B1': {'FX': 'Base.Fx', 'force': …}}`` is refused (the channel FX is
-        given twice); ``{'B1': {'prefix': 'Base', 'quaternion': ['q0', 'q1', 'q2', 'q3']}}``
-        reads ``q0`` … ``q3`` and ``Base.FX`` … ``Base.WDZ``.  Unnamed channels keep
-        ``{b}.{suffix}``.  Two channels may not read the same file column.
+        Channels not named keep ``{prefix}.{suffix}``; a channel named twice (say ``FX``
+        and ``force``) and two channels reading one file column are refused.  Examples::
+
+            {'B1': 'Base'}                                  # Base.FX, Base.quaternion0, …
+            {'B1': {'FX': 'Base.Fx', 'FY': 'Base.Fy'}}      # two renamed, the rest B1.*
+            {'B2': {'prefix': 'Link2', 'quaternion': ['q0', 'q1', 'q2', 'q3']}}
     time_column : str
         Name of the time column (YAML ``data.time``).
     units : mapping, optional
@@ -162,11 +164,13 @@ def read_wide_csv(
     ConfigError
         Bad ``columns`` or ``units``.
     """
+    if chunksize is not None:
+        chunksize = _check_chunksize(chunksize)
     reader = _WideReader(path, robot, columns, time_column, units, scalar_first, engine)
     if chunksize is None:
         chunks = [reader.assemble(cols) for cols in reader.batches(stream=False)]
     else:
-        chunks = list(reader.chunks(_check_chunksize(chunksize)))
+        chunks = list(reader.chunks(chunksize))
     reader.finish()
     if len(chunks) == 1:
         out = chunks[0]
@@ -195,8 +199,8 @@ def iter_wide_csv(
     its header are checked when this function is called; cell errors come while
     iterating.  Each chunk's ``notes`` describe that chunk.
     """
-    reader = _WideReader(path, robot, columns, time_column, units, scalar_first, engine)
     chunksize = _check_chunksize(chunksize)
+    reader = _WideReader(path, robot, columns, time_column, units, scalar_first, engine)
 
     def generate() -> Iterator[Samples]:
         yield from reader.chunks(chunksize)
@@ -788,7 +792,7 @@ class _WideReader:
         q = arrays["quaternion"]
         if not self.scalar_first:
             q = quat_wxyz_from_xyzw(q)
-        norm = np.linalg.norm(q, axis=-1)
+        norm = np.sqrt(np.einsum("...i,...i->...", q, q))
         dev = np.abs(norm - 1.0)
         too_far = dev > QUAT_MAX_TOL
         if too_far.any():

@@ -1,0 +1,144 @@
+"""Shared fixtures: the paper robot, a branched non-paper robot, and small generated data sets.
+
+Data come from the independent generator ``sixdof_id.simulate`` (Newton–Euler, no code shared
+with the identifier).  Generation is kept small (0.5 s at 200 Hz, 101 samples) and every
+fixture is session-scoped, so the whole suite builds each data set once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sixdof_id import simulate as sim
+from sixdof_id.model import Robot, load_robot, robot_from_dict
+from sixdof_id.samples import Samples
+from sixdof_id.state import BodyState, state_from_samples
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_CONFIG = ROOT / "configs" / "paper_robot.yaml"
+PAPER_CSV = ROOT / "data" / "paper_motion.csv"
+
+#: machine epsilon and the central-difference steps of STYLE §6
+EPS = np.finfo(float).eps
+H1 = EPS ** (1.0 / 3.0)  # first derivatives: truncation h² vs rounding eps/h
+H2 = EPS ** (1.0 / 4.0)  # second derivatives: truncation h² vs rounding eps/h²
+
+#: small generated data sets: 0.5 s at 200 Hz (101 samples)
+DURATION = 0.5
+RATE = 200.0
+
+#: the root hinge axis of the branched robot in its body frame: not a principal axis, so
+#: every one of the root's three principal inertias enters its equations (no structural null)
+ROOT_AXIS = [2.0 / 3.0, 1.0 / 3.0, 2.0 / 3.0]
+
+
+def branch_robot_dict() -> dict:
+    """A non-paper robot: a tree with a branch, J22 ≠ J33, lengths unlike the paper's.
+
+    ground –J1→ base –J2→ upper –J3→ fore –J5→ wrist –J6→ tool, and a side arm
+    upper –J4→ side mounted off the long axis (explicit ``parent_point``).  Masses and
+    inertias are explicit (kg, kg·m²), chosen by hand for this test; the rest pose is the
+    generator's default (smallest rotation that aligns each hinge axis).
+    """
+    return {
+        "name": "branch-test",
+        "gravity": [0.0, 0.0, -9.80665],
+        "bodies": [
+            {"name": "base", "length": 0.8, "mass": 900.0, "inertia": [40.0, 55.0, 62.0]},
+            {"name": "upper", "length": 1.1, "mass": 300.0, "inertia": [6.0, 31.0, 35.0]},
+            {"name": "fore", "length": 0.9, "mass": 120.0, "inertia": [1.5, 8.5, 9.5]},
+            {"name": "side", "length": 0.5, "mass": 40.0, "inertia": [0.4, 1.1, 1.3]},
+            {"name": "wrist", "length": 0.25, "mass": 15.0, "inertia": [0.08, 0.11, 0.13]},
+            {"name": "tool", "length": 0.2, "mass": 8.0, "inertia": [0.03, 0.05, 0.04]},
+        ],
+        "joints": [
+            {
+                "name": "J1",
+                "parent": "ground",
+                "child": "base",
+                "axis": [0, 0, 1],
+                "child_axis": ROOT_AXIS,
+            },
+            {"name": "J2", "parent": "base", "child": "upper", "axis": [0, 1, 0], "child_axis": [0, 1, 0]},
+            {"name": "J3", "parent": "upper", "child": "fore", "axis": [0, 1, 0], "child_axis": [0, 1, 0]},
+            {
+                "name": "J4",
+                "parent": "upper",
+                "child": "side",
+                "axis": [0, 0, 1],
+                "child_axis": [0, 0, 1],
+                "parent_point": [0.1, 0.2, 0.0],
+            },
+            {"name": "J5", "parent": "fore", "child": "wrist", "axis": [1, 0, 0], "child_axis": [1, 0, 0]},
+            {"name": "J6", "parent": "wrist", "child": "tool", "axis": [0, 1, 0], "child_axis": [0, 1, 0]},
+        ],
+    }
+
+
+@dataclass
+class Case:
+    """A generated data set with everything tests compare against.
+
+    samples : the measured groups.  kin : ``simulate.joint_kinematics`` at the sample times
+    (positions ``r``, velocities ``v``, world hinge axes ``axis`` …).  state : the
+    identifier's :class:`BodyState` derived from ``samples``.
+    """
+
+    name: str
+    robot: Robot
+    motion: sim.Motion
+    samples: Samples
+    kin: dict
+    state: BodyState
+
+
+def make_case(name: str, robot: Robot, motion: sim.Motion, duration=DURATION, rate=RATE) -> Case:
+    samples = sim.generate(robot, motion, duration, rate)
+    kin = sim.joint_kinematics(robot, *motion(samples.time))
+    return Case(name, robot, motion, samples, kin, state_from_samples(samples))
+
+
+@pytest.fixture(scope="session")
+def paper_robot() -> Robot:
+    return load_robot(PAPER_CONFIG)
+
+
+@pytest.fixture(scope="session")
+def branch_robot() -> Robot:
+    return robot_from_dict(branch_robot_dict(), source="<branch-test>")
+
+
+@pytest.fixture(scope="session")
+def paper_case(paper_robot) -> Case:
+    """SPEC §7 reference motion (O1, O2 at +15°/s², O3..O6 locked), 0.5 s at 200 Hz."""
+    return make_case("paper", paper_robot, sim.paper_motion())
+
+
+@pytest.fixture(scope="session")
+def paper_multisine_case(paper_robot) -> Case:
+    return make_case("paper-multisine", paper_robot, sim.multisine_motion(6, seed=1))
+
+
+@pytest.fixture(scope="session")
+def branch_case(branch_robot) -> Case:
+    return make_case("branch-multisine", branch_robot, sim.multisine_motion(6, seed=3))
+
+
+@pytest.fixture(scope="session", params=["paper", "paper-multisine", "branch-multisine"])
+def any_case(request, paper_case, paper_multisine_case, branch_case) -> Case:
+    return {
+        "paper": paper_case,
+        "paper-multisine": paper_multisine_case,
+        "branch-multisine": branch_case,
+    }[request.param]
+
+
+def assert_same_rotation(q1, q2, atol):
+    """Quaternion arrays (..., 4) equal up to sign, quaternion by quaternion."""
+    q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
+    sign = np.where(np.sum(q1 * q2, axis=-1, keepdims=True) < 0, -1.0, 1.0)
+    np.testing.assert_allclose(q1, sign * q2, rtol=0, atol=atol)
