@@ -30,13 +30,23 @@ def skew(v: np.ndarray) -> np.ndarray:
 def rotation_from_quaternion(L: np.ndarray) -> np.ndarray:
     """A(Λ) of Eq. (24): A = (2λ0² − 1)·I + 2·e·eᵀ + 2·λ0·ẽ, world from body.
 
-    L : shape (..., 4), scalar first.  Returns shape (..., 3, 3).
+    L : shape (..., 4), scalar first.  Returns shape (..., 3, 3).  Written out entry by
+    entry (no skew matrices), because it runs once per body and sample.
     """
     L = np.asarray(L, dtype=float)
-    l0 = L[..., 0, None, None]
-    e = L[..., 1:]
-    eye = np.eye(3)
-    return (2.0 * l0**2 - 1.0) * eye + 2.0 * e[..., :, None] * e[..., None, :] + 2.0 * l0 * skew(e)
+    l0, l1, l2, l3 = L[..., 0], L[..., 1], L[..., 2], L[..., 3]
+    out = np.empty(L.shape[:-1] + (3, 3))
+    s0 = 2.0 * l0 * l0 - 1.0
+    out[..., 0, 0] = s0 + 2.0 * l1 * l1
+    out[..., 1, 1] = s0 + 2.0 * l2 * l2
+    out[..., 2, 2] = s0 + 2.0 * l3 * l3
+    a, b = 2.0 * l1 * l2, 2.0 * l0 * l3
+    out[..., 0, 1], out[..., 1, 0] = a - b, a + b
+    a, b = 2.0 * l1 * l3, 2.0 * l0 * l2
+    out[..., 0, 2], out[..., 2, 0] = a + b, a - b
+    a, b = 2.0 * l2 * l3, 2.0 * l0 * l1
+    out[..., 1, 2], out[..., 2, 1] = a - b, a + b
+    return out
 
 
 def G_from_quaternion(L: np.ndarray) -> np.ndarray:
@@ -55,27 +65,52 @@ def G_from_quaternion(L: np.ndarray) -> np.ndarray:
 
 def body_from_world(A: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Aᵀ·v: world components (..., 3) → body components, with A of shape (..., 3, 3)."""
-    return np.einsum("...ji,...j->...i", A, v)
+    v = np.asarray(v, dtype=float)
+    return (
+        A[..., 0, :] * v[..., 0, None]
+        + A[..., 1, :] * v[..., 1, None]
+        + A[..., 2, :] * v[..., 2, None]
+    )
 
 
 def world_from_body(A: np.ndarray, v: np.ndarray) -> np.ndarray:
     """A·v: body components (..., 3) → world components."""
-    return np.einsum("...ij,...j->...i", A, v)
+    v = np.asarray(v, dtype=float)
+    return (
+        A[..., :, 0] * v[..., 0, None]
+        + A[..., :, 1] * v[..., 1, None]
+        + A[..., :, 2] * v[..., 2, None]
+    )
+
+
+def _Gt_times(L: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Gᵀ(Λ)·w, shape (..., 4), written out (Eq. 14)."""
+    l0, l1, l2, l3 = L[..., 0], L[..., 1], L[..., 2], L[..., 3]
+    w1, w2, w3 = w[..., 0], w[..., 1], w[..., 2]
+    return np.stack(
+        [
+            -l1 * w1 - l2 * w2 - l3 * w3,
+            l0 * w1 - l3 * w2 + l2 * w3,
+            l3 * w1 + l0 * w2 - l1 * w3,
+            -l2 * w1 + l1 * w2 + l0 * w3,
+        ],
+        axis=-1,
+    )
 
 
 def quaternion_rate(L: np.ndarray, omega_body: np.ndarray) -> np.ndarray:
     """Λ̇ = ½·Gᵀ·ω(i).  L (..., 4); omega_body (..., 3), rad/s, body components."""
-    G = G_from_quaternion(L)
-    return 0.5 * np.einsum("...ki,...k->...i", G, omega_body)
+    return 0.5 * _Gt_times(np.asarray(L, float), np.asarray(omega_body, float))
 
 
 def quaternion_acceleration(
     L: np.ndarray, omega_body: np.ndarray, omegadot_body: np.ndarray
 ) -> np.ndarray:
     """Λ̈ = ½·Gᵀ·ω̇(i) − ¼·|ω|²·Λ.  omega_body, omegadot_body: (..., 3), body components."""
-    G = G_from_quaternion(L)
-    w2 = np.sum(np.asarray(omega_body) ** 2, axis=-1)[..., None]
-    return 0.5 * np.einsum("...ki,...k->...i", G, omegadot_body) - 0.25 * w2 * L
+    L = np.asarray(L, float)
+    w = np.asarray(omega_body, float)
+    w2 = (w[..., 0] ** 2 + w[..., 1] ** 2 + w[..., 2] ** 2)[..., None]
+    return 0.5 * _Gt_times(L, np.asarray(omegadot_body, float)) - 0.25 * w2 * L
 
 
 def dAc_dL(L: np.ndarray, c: np.ndarray) -> np.ndarray:
