@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import csv
 import difflib
+import importlib
 import io
 import math
 import re
@@ -437,12 +438,12 @@ class _Input:
             return io.TextIOWrapper(io.BytesIO(self.data), encoding="utf-8-sig", newline="")
         compression = _COMPRESSED.get(self.path.suffix.lower())
         if compression is not None:
-            module = __import__(compression)
+            module = importlib.import_module(compression)
             return module.open(self.path, "rt", encoding="utf-8-sig", newline="")
         return open(self.path, encoding="utf-8-sig", newline="")
 
     def header(self) -> list[str]:
-        """The column names of the first line, surrounding spaces stripped."""
+        """The raw fields of the first line (matched to column names once stripped)."""
         try:
             with self.text() as fh:
                 row = next(csv.reader(fh), None)
@@ -559,8 +560,9 @@ class _WideReader:
         self.scalar_first = bool(scalar_first)
         self.input = _Input(path)
         self.label = self.input.label
-        raw = _check_header(self.label, self.input.header(), self.layout, self.body_names)
-        order = {name: i for i, name in enumerate(self.input.header())}
+        header = self.input.header()
+        raw = _check_header(self.label, header, self.layout, self.body_names)
+        order = {name: i for i, name in enumerate(header)}
         # read in file order, so that "first bad cell" is row-major in the file
         self.needed = sorted(raw, key=lambda c: order[raw[c]])
         self.raw = [raw[c] for c in self.needed]
