@@ -308,7 +308,9 @@ def simulate(config, output, duration, rate, motion, seed, amplitude, accelerati
         if amplitude is not None:
             kw["amplitude"] = amplitude
     elif acceleration is not None:
-        kw["acceleration_deg"] = acceleration
+        import math
+
+        kw["acceleration"] = math.radians(acceleration)
     mot = _run(sim.motion_from_name, motion, len(robot.joints), **kw)
     samples = sim.generate(robot, mot, duration, rate)
     if Path(output).exists() and Path(output).resolve() == Path(config).resolve():

@@ -347,7 +347,8 @@ def robot_from_dict(raw, source: str = "<memory>") -> Robot:
         while cur != GROUND and cur not in depth:
             if cur in chain:
                 k = inner[cur][0]
-                ctx.fail(f"joints[{k}].parent", f"cycle through bodies {' → '.join(chain)}")
+                cyc = chain[chain.index(cur) :]
+                ctx.fail(f"joints[{k}].parent", f"cycle through bodies {' → '.join(cyc)}")
             chain.append(cur)
             cur = inner[cur][1]["parent"]
         base = -1 if cur == GROUND else depth[cur]

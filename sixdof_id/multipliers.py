@@ -85,11 +85,20 @@ def data_check(robot, state, form="dot") -> DataCheck:
     return DataCheck(a, a / np.where(scale > 0, scale, 1.0))
 
 
+def closing_scale(robot, qddot: np.ndarray) -> np.ndarray:
+    """Denominator of the closing-check error: max(‖q̈‖, ‖g‖), so that a robot held still
+    under gravity (q̈ = 0) gets an absolute error in m/s² instead of a division by zero."""
+    return np.maximum(np.linalg.norm(qddot, axis=1), float(np.linalg.norm(robot.gravity)) or 1.0)
+
+
 def closing_check_dense(robot, state, moment, masses, inertias, form="dot"):
-    """Forward-solve Eq. (66) densely; returns (q̈_fwd (n, 7nb), λ (n, 6nh), rel. error (n,))."""
+    """Forward-solve Eq. (66) densely; returns (q̈_fwd (n, 7nb), λ (n, 6nh), error (n,)).
+
+    error = ‖q̈_fwd − q̈‖ / max(‖q̈‖, ‖g‖) (:func:`closing_scale`).
+    """
     K, rhs = assemble_eq66(robot, state, moment, masses, inertias, form)
     nq = 7 * robot.n_bodies
     qdd, lam = forward_solve_dense(K, rhs, nq)
     meas = state.qddot()
-    err = np.linalg.norm(qdd - meas, axis=1) / np.maximum(np.linalg.norm(meas, axis=1), 1e-300)
+    err = np.linalg.norm(qdd - meas, axis=1) / closing_scale(robot, meas)
     return qdd, lam, err

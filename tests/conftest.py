@@ -63,8 +63,20 @@ def branch_robot_dict() -> dict:
                 "axis": [0, 0, 1],
                 "child_axis": ROOT_AXIS,
             },
-            {"name": "J2", "parent": "base", "child": "upper", "axis": [0, 1, 0], "child_axis": [0, 1, 0]},
-            {"name": "J3", "parent": "upper", "child": "fore", "axis": [0, 1, 0], "child_axis": [0, 1, 0]},
+            {
+                "name": "J2",
+                "parent": "base",
+                "child": "upper",
+                "axis": [0, 1, 0],
+                "child_axis": [0, 1, 0],
+            },
+            {
+                "name": "J3",
+                "parent": "upper",
+                "child": "fore",
+                "axis": [0, 1, 0],
+                "child_axis": [0, 1, 0],
+            },
             {
                 "name": "J4",
                 "parent": "upper",
@@ -73,8 +85,20 @@ def branch_robot_dict() -> dict:
                 "child_axis": [0, 0, 1],
                 "parent_point": [0.1, 0.2, 0.0],
             },
-            {"name": "J5", "parent": "fore", "child": "wrist", "axis": [1, 0, 0], "child_axis": [1, 0, 0]},
-            {"name": "J6", "parent": "wrist", "child": "tool", "axis": [0, 1, 0], "child_axis": [0, 1, 0]},
+            {
+                "name": "J5",
+                "parent": "fore",
+                "child": "wrist",
+                "axis": [1, 0, 0],
+                "child_axis": [1, 0, 0],
+            },
+            {
+                "name": "J6",
+                "parent": "wrist",
+                "child": "tool",
+                "axis": [0, 1, 0],
+                "child_axis": [0, 1, 0],
+            },
         ],
     }
 

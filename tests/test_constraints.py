@@ -175,3 +175,20 @@ def test_f_h_orthonormal_and_perpendicular_to_the_axis(robot):
         np.testing.assert_allclose(B @ B.T, np.eye(3), rtol=0, atol=1e-15)
         # right-handed: f × h = s
         np.testing.assert_allclose(np.cross(j.f, j.h), j.axis_parent, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_batch_equals_loop_of_single_samples(branch_case, form):
+    rob, st = branch_case.robot, branch_case.state
+    idx = [0, 17, 50, 100]
+    Pq = cs.constraint_jacobian(rob, st.L[idx], form)
+    z = cs.zeta(rob, st.L[idx], st.Ldot[idx], form)
+    phi = cs.constraint_values(rob, branch_case.kin["r"][idx], st.L[idx], form)
+    for k, i in enumerate(idx):
+        s = slice(i, i + 1)  # the case n = 1
+        np.testing.assert_allclose(cs.constraint_jacobian(rob, st.L[s], form)[0], Pq[k], atol=0)
+        np.testing.assert_allclose(cs.zeta(rob, st.L[s], st.Ldot[s], form)[0], z[k], atol=0)
+        r1 = branch_case.kin["r"][s]
+        np.testing.assert_allclose(cs.constraint_values(rob, r1, st.L[s], form)[0], phi[k], atol=0)
+        rep = cs.rank_report(rob, Pq[k : k + 1], st.L[s])
+        assert rep.rank.shape == (1,) and rep.rank[0] == 36

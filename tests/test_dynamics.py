@@ -62,7 +62,9 @@ def test_augmented_matrix_is_nonsingular_for_the_dot_form(any_case):
 
 
 def test_augmented_matrix_is_singular_for_the_paper_form(paper_case):
-    K, _ = dy.assemble_eq66(paper_case.robot, paper_case.state, paper_case.samples.moment, form="paper")
+    K, _ = dy.assemble_eq66(
+        paper_case.robot, paper_case.state, paper_case.samples.moment, form="paper"
+    )
     s = np.linalg.svd(K, compute_uv=False)
     assert np.all(s[:, -1] < 1e-12 * s[:, 0])
 
@@ -177,3 +179,16 @@ def test_generalized_forces_rotation_formula(branch_case):
             G = G_from_quaternion(L[i, b])
             ref = 2.0 * G.T @ (nb_[i, b] - np.cross(w[i, b], J[b] * w[i, b]))
             np.testing.assert_allclose(Q[i, b, 3:], ref, rtol=1e-13, atol=1e-13)
+
+
+def test_paper_form_wrenches_where_it_is_regular(branch_case):
+    """On the branched robot no hinge axis stays horizontal, 'paper' Φ_q has full rank and the
+    same virtual-work reading λ_j4·(u × e1) + λ_j5·(u × e2) gives the perpendicular moment."""
+    c = branch_case
+    K, rhs = dy.assemble_eq66(c.robot, c.state, c.samples.moment, form="paper")
+    qdd, lam = dy.forward_solve_dense(K, rhs, 42)
+    assert relerr(qdd, c.state.qddot()) <= 1e-8
+    force, moment = dy.constraint_wrenches(c.robot, c.state.A, lam, form="paper")
+    u, Mj = c.kin["axis"], c.samples.moment
+    assert relerr(force, c.samples.force) <= 1e-9
+    assert relerr(moment, Mj - np.sum(Mj * u, -1, keepdims=True) * u) <= 1e-8
