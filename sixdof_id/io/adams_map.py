@@ -252,7 +252,9 @@ def _name(src: str, value, key: str) -> str:
 def _unknown_keys(src: str, raw: Mapping, key: str, allowed: Sequence[str]) -> None:
     for k in raw:
         if k not in allowed:
-            raise _fail(src, f"{key}.{k}", f"unknown key {k!r}; expected one of {', '.join(allowed)}")
+            raise _fail(
+                src, f"{key}.{k}", f"unknown key {k!r}; expected one of {', '.join(allowed)}"
+            )
 
 
 def _units(src: str, raw, key: str) -> dict[str, str] | None:
@@ -360,7 +362,9 @@ def parse_mapping(robot, raw=None) -> AdamsMapping:
             raise _fail(
                 src,
                 f"data.adams.{section}",
-                "missing required key" if got is None else f"expected a mapping {what}, got {got!r}",
+                "missing required key"
+                if got is None
+                else f"expected a mapping {what}, got {got!r}",
             )
     names = robot.body_names
     hinge_names = [j.name for j in robot.joints]
@@ -386,7 +390,9 @@ def parse_mapping(robot, raw=None) -> AdamsMapping:
         key = f"data.adams.hinges.{joint.name}"
         if joint.name not in raw["hinges"]:
             raise _fail(src, key, "missing; every hinge needs its Adams joint (force) result")
-        hinges.append(HingeMap(joint.name, joint.child, _sources(src, raw["hinges"][joint.name], key), key))
+        hinges.append(
+            HingeMap(joint.name, joint.child, _sources(src, raw["hinges"][joint.name], key), key)
+        )
     units = _units(src, raw.get("units"), "data.adams.units")
     if units is None and data.get("units") is not None:
         units = _units(src, data.get("units"), "data.units")
@@ -395,7 +401,9 @@ def parse_mapping(robot, raw=None) -> AdamsMapping:
         from .units import UnitError, factor
 
         if not isinstance(offset_unit, str) or not offset_unit.strip():
-            raise _fail(src, "data.adams.offset_unit", f"expected a length unit, got {offset_unit!r}")
+            raise _fail(
+                src, "data.adams.offset_unit", f"expected a length unit, got {offset_unit!r}"
+            )
         try:
             factor("length", offset_unit.strip())
         except UnitError as exc:
@@ -445,18 +453,29 @@ class _Results:
                 kind is None and any(all(c in comps for c in s) for s in ORIENTATION_SETS)
             ):
                 out.append(name)
+        return sorted(out)
+
+    def part_names(self) -> list[str]:
+        """The part names of :meth:`parts` (the XRF ``entity``, else without ``_XFORM``)."""
+        out = []
+        for name in self.parts():
+            ent = (self.table.entities or {}).get(name) or {}
+            part = ent.get("entity") or (
+                name[: -len("_XFORM")] if name.endswith("_XFORM") else name
+            )
+            out.append(part)
         return out
 
     def forces(self) -> list[str]:
         """Force result sets: those with FX..TZ."""
-        return [n for n, comps in self.sets.items() if all(c in comps for c in WRENCH)]
+        return sorted(n for n, comps in self.sets.items() if all(c in comps for c in WRENCH))
 
 
-def _listing(names: Sequence[str]) -> str:
+def _listing(names: Sequence[str], limit: int = _SHOW) -> str:
     if not names:
         return "none"
-    shown = ", ".join(names[:_SHOW])
-    return shown + (f", … ({len(names)} in all)" if len(names) > _SHOW else "")
+    shown = ", ".join(names[:limit])
+    return shown + (f", … ({len(names)} in all)" if len(names) > limit else "")
 
 
 def _columns(results: _Results, src: str, key: str, name: str, comps: Sequence[str], why: str):
@@ -466,12 +485,12 @@ def _columns(results: _Results, src: str, key: str, name: str, comps: Sequence[s
     if missing:
         raise DataError(
             f"{src}: {key}: result {name!r} has no component {', '.join(missing)} ({why}); it "
-            f"has {_listing(sorted(have))}"
+            f"has {_listing(sorted(have), 30)}"
         )
     return [have[c] for c in comps]
 
 
-def _values(table, results: _Results, cols: Sequence[str], key: str) -> np.ndarray:
+def _values(table, cols: Sequence[str], key: str) -> np.ndarray:
     """The columns as an (n, k) float array; DataError at the first value not finite."""
     arr = table.frame[list(cols)].to_numpy(dtype=float)
     bad = ~np.isfinite(arr)
@@ -510,7 +529,7 @@ def _part_result(results: _Results, src: str, part: PartMap) -> str:
     wanted = " or ".join(repr(c) for c in part.candidates())
     raise DataError(
         f"{src}: {key}: no result {wanted} in the file (body {part.body}); parts in the "
-        f"file: {_listing(results.parts())}"
+        f"file: {_listing(results.part_names())}"
     )
 
 
@@ -519,7 +538,7 @@ def _orientation(results: _Results, table, name: str, part: PartMap) -> np.ndarr
     comps = results.sets[name]
     for names in ORIENTATION_SETS:
         if all(c in comps for c in names):
-            vals = _values(table, results, [comps[c] for c in names], part.key)
+            vals = _values(table, [comps[c] for c in names], part.key)
             if len(names) == 3:
                 return matrix_from_euler313(vals[:, 0], vals[:, 1], vals[:, 2])
             norm = np.linalg.norm(vals, axis=1, keepdims=True)
@@ -530,9 +549,10 @@ def _orientation(results: _Results, table, name: str, part: PartMap) -> np.ndarr
                     f"{name!r} are all zero at step {i + 1}; expected a unit quaternion"
                 )
             return rotation_from_quaternion(vals / norm)
+    key = f"{part.key}.result" if part.result is not None else f"{part.key}.part"
     raise DataError(
-        f"{table.source}: {part.key}.part: result {name!r} has no orientation (PSI THETA PHI, "
-        f"or Euler parameters E0..E3); it has {_listing(sorted(comps))}"
+        f"{table.source}: {key}: result {name!r} has no orientation (PSI THETA PHI, "
+        f"or Euler parameters E0..E3); it has {_listing(sorted(comps), 30)}"
     )
 
 
@@ -585,17 +605,17 @@ def samples_from_table(table, robot, mapping: AdamsMapping | None = None) -> Sam
         name = _part_result(results, src, part)
         R = _orientation(results, table, name, part)
         w = _values(
-            table, results, _columns(results, src, part.key, name, OMEGA, "angular velocity"), part.key
+            table,
+            _columns(results, src, part.key, name, OMEGA, "angular velocity"),
+            part.key,
         )
         wd = _values(
             table,
-            results,
             _columns(results, src, part.key, name, OMEGADOT, "angular acceleration"),
             part.key,
         )
         a_o = _values(
             table,
-            results,
             _columns(results, src, part.key, name, ACC, "acceleration of the part frame"),
             part.key,
         )
@@ -618,7 +638,7 @@ def samples_from_table(table, robot, mapping: AdamsMapping | None = None) -> Sam
                     f"{_listing(results.forces())}"
                 )
             cols = _columns(results, src, source.key, name, WRENCH, "the hinge wrench")
-            vals = _values(table, results, cols, source.key)
+            vals = _values(table, cols, source.key)
             force[:, j] += source.sign * vals[:, :3]
             moment[:, j] += source.sign * vals[:, 3:]
 
@@ -647,14 +667,26 @@ def samples_from_adams(path, fmt: str, robot) -> Samples:
     ``data.adams.units`` (else ``data.units``, else SI); an XRF file states its own."""
     from .adams import read_spreadsheet, read_table_export, read_xrf
 
-    mapping = parse_mapping(robot)
     path = Path(path)
-    if fmt == "adams_xrf":
-        table = read_xrf(path)
-    elif fmt == "adams_spreadsheet":
-        table = read_spreadsheet(path, units=mapping.units)
-    elif fmt == "adams_table":
-        table = read_table_export(path, units=mapping.units)
-    else:
+    readers = {
+        "adams_xrf": lambda units: read_xrf(path),
+        "adams_spreadsheet": lambda units: read_spreadsheet(path, units=units),
+        "adams_table": lambda units: read_table_export(path, units=units),
+    }
+    if fmt not in readers:
         raise DataError(f"{path}: a {fmt} file, not an Adams export")
-    return samples_from_table(table, robot, mapping)
+    try:
+        mapping = parse_mapping(robot)
+    except DataError as exc:
+        if (robot.data or {}).get("adams") is not None:
+            raise
+        # no data.adams at all: say what the file holds, to help write one
+        try:
+            results = _Results(readers[fmt](None))
+        except DataError:
+            raise exc from None
+        raise DataError(
+            f"{exc}; {path.name} holds parts: {_listing(results.part_names())}; force "
+            f"results: {_listing(results.forces())}"
+        ) from None
+    return samples_from_table(readers[fmt](mapping.units), robot, mapping)

@@ -1,0 +1,538 @@
+"""Write :class:`~sixdof_id.samples.Samples` as Adams would export them: XRF results and the
+Adams/View spreadsheet, in Adams's conventions and in non-SI units.
+
+These writers exist to test the Adams path end to end (``tests/test_adams_map.py``) and to
+give users a file of the right shape to compare their own exports with.  They invert
+:func:`sixdof_id.io.adams_map.samples_from_table`:
+
+* each body becomes a part ``<part>_XFORM`` result (entType ``Part``) whose X Y Z, VX..VZ
+  and ACCX..ACCZ are those of the **part reference frame** origin, at ``−cm_offset`` from
+  the centroid (part axes), so they differ from the centroid's; PSI THETA PHI are the
+  body-fixed 3-1-3 angles of the part frame (R = Rz(ψ)·Rx(θ)·Rz(φ), part → ground), the
+  part frame being turned from the body frame by the mapping's ``frame``; WX..WDZ are in
+  ground axes;
+* each hinge becomes its force result(s), ground axes, TX..TZ about the hinge point, signed
+  for the body the mapping's ``acts_on`` names.  A hinge mapped to one result gets the
+  whole wrench; a hinge mapped to two gets the constraint part (the wrench less the torque
+  along the hinge axis) in the first, as a joint, and the axial torque alone in the
+  second, as the SFORCE or MOTION that drives it.
+
+Positions and velocities, which :class:`Samples` do not hold, are rebuilt from the
+orientations, ω and the robot's hinge points (a forward pass over the tree, vectorized over
+samples).  Numbers are written with 17 significant digits, so that a file in mm, deg and
+N·mm reads back to within a few units of rounding.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import secrets
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from sixdof_id.quaternion import rotation_from_quaternion
+
+from .adams_map import AdamsMapping, euler313_from_matrix, parse_mapping
+from .units import UnitSystem, factor
+
+__all__ = [
+    "DEFAULT_UNITS",
+    "ExportResult",
+    "centroid_motion",
+    "default_mapping",
+    "export_results",
+    "write_spreadsheet",
+    "write_xrf",
+]
+
+#: the units of the files written by default: mm, deg, N, N·mm (Adams's MMKS with degrees)
+DEFAULT_UNITS: dict[str, str] = {"length": "mm", "angle": "deg", "force": "N", "moment": "N*mm"}
+
+#: Adams's spelling of some unit strings (for XRF ``unitsValue``)
+_ADAMS_SPELLING = {
+    "m": "meter",
+    "meter": "meter",
+    "mm": "mm",
+    "cm": "cm",
+    "km": "km",
+    "in": "inch",
+    "inch": "inch",
+    "ft": "foot",
+    "rad": "rad",
+    "deg": "deg",
+    "N": "newton",
+    "newton": "newton",
+    "kN": "kilo_newton",
+    "mN": "milli_newton",
+    "lbf": "pound_force",
+    "kgf": "kilogram_force",
+    "s": "sec",
+    "sec": "sec",
+    "ms": "millisec",
+}
+
+_STEP_VALUES_PER_LINE = 6
+
+
+@dataclass
+class ExportResult:
+    """One Adams result set as it will be written.
+
+    name : the result-set name (``PART_B1_XFORM``, ``JOINT_O1``).  entity : the modelling
+    element (``PART_B1``).  ent_type : XRF ``entType`` (``Part``, ``Joint``,
+    ``Single_Component_Force``, ``Joint_Motion``).  components : (COMPONENT, kind, values
+    (n,) in the file's units).
+    """
+
+    name: str
+    entity: str
+    ent_type: str
+    components: list[tuple[str, str, np.ndarray]] = field(default_factory=list)
+
+
+# ---------------------------------------------------------------------------------------
+# mapping and units
+# ---------------------------------------------------------------------------------------
+def default_mapping(
+    robot,
+    *,
+    part: str = "PART_{body}",
+    joint: str = "JOINT_{hinge}",
+    cm_offsets: Mapping | None = None,
+    acts_on_parent=(),
+) -> dict:
+    """A ``data.adams`` mapping (as the YAML would hold it) for ``robot``: body ``B1`` →
+    part ``PART_B1``, hinge ``O1`` → joint result ``JOINT_O1`` acting on the child, except
+    the hinges named in ``acts_on_parent``; ``cm_offsets`` body → [x, y, z] (default 0)."""
+    cm_offsets = cm_offsets or {}
+    bodies = {}
+    for b in robot.body_names:
+        entry: dict = {"part": part.format(body=b)}
+        if b in cm_offsets:
+            entry["cm_offset"] = [float(x) for x in cm_offsets[b]]
+        bodies[b] = entry
+    hinges = {
+        j.name: {
+            "result": joint.format(hinge=j.name),
+            "acts_on": "parent" if j.name in acts_on_parent else "child",
+        }
+        for j in robot.joints
+    }
+    return {"bodies": bodies, "hinges": hinges}
+
+
+def _mapping(robot, mapping) -> tuple[AdamsMapping, Mapping]:
+    if isinstance(mapping, AdamsMapping):
+        return mapping, {}
+    raw = mapping
+    if raw is None:
+        raw = (robot.data or {}).get("adams") or default_mapping(robot)
+    return parse_mapping(robot, raw), raw
+
+
+def _adams_unit(unit: str) -> str:
+    """An Adams spelling of a unit string: ``mm`` → ``mm``, ``N`` → ``newton``,
+    ``N*mm`` → ``newton-mm``; others as given (the readers parse them)."""
+    text = unit.strip()
+    if text in _ADAMS_SPELLING:
+        return _ADAMS_SPELLING[text]
+    for sep in ("*", "·", "-", "_"):
+        if sep in text:
+            parts = [p.strip() for p in text.split(sep)]
+            if len(parts) == 2 and all(p in _ADAMS_SPELLING for p in parts):
+                return "-".join(_ADAMS_SPELLING[p] for p in parts)
+    return text
+
+
+def _unit_strings(system: UnitSystem) -> dict[str, str]:
+    """kind → the Adams ``unitsValue`` string for each kind written."""
+    length = _adams_unit(system.unit("length"))
+    angle = _adams_unit(system.unit("angle"))
+    time = _adams_unit(system.unit("time"))
+    out = {
+        "time": time,
+        "length": length,
+        "angle": angle,
+        "velocity": f"{length}/{time}",
+        "acceleration": f"{length}/{time}**2",
+        "angular_velocity": f"{angle}/{time}",
+        "angular_acceleration": f"{angle}/{time}**2",
+        "force": _adams_unit(system.unit("force")),
+        "torque": _adams_unit(system.unit("torque")),
+        "dimensionless": "",
+    }
+    for kind in ("velocity", "acceleration", "angular_velocity", "angular_acceleration"):
+        if kind in system.units:  # given explicitly: keep the caller's spelling
+            out[kind] = system.units[kind]
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# kinematics the samples do not hold
+# ---------------------------------------------------------------------------------------
+def centroid_motion(robot, samples) -> tuple[np.ndarray, np.ndarray]:
+    """Centroid positions (m) and velocities (m/s), shape (n, nb, 3), world, rebuilt from
+    the orientations and angular velocities of ``samples`` and the robot's hinge points.
+
+    O_j = r_p + A_p·C_pj (ground: the hinge's world point), r_j = O_j − A_j·C_jj;
+    v_O = v_p + ω_p × A_p·C_pj, v_j = v_O − ω_j × A_j·C_jj.
+    """
+    A = rotation_from_quaternion(samples.quaternion)
+    w = samples.omega
+    n, nb = samples.n_samples, robot.n_bodies
+    r = np.zeros((n, nb, 3))
+    v = np.zeros((n, nb, 3))
+    for j, joint in enumerate(robot.joints):
+        p = joint.parent_index
+        if p < 0:
+            hinge = np.broadcast_to(joint.point_parent, (n, 3))
+            v_hinge = np.zeros((n, 3))
+        else:
+            rho = A[:, p] @ joint.point_parent
+            hinge = r[:, p] + rho
+            v_hinge = v[:, p] + np.cross(w[:, p], rho)
+        d = -(A[:, j] @ joint.point_child)
+        r[:, j] = hinge + d
+        v[:, j] = v_hinge + np.cross(w[:, j], d)
+    return r, v
+
+
+def export_results(
+    samples,
+    robot,
+    *,
+    mapping=None,
+    units: Mapping[str, str] | None = None,
+    cm_offsets: Mapping | None = None,
+) -> tuple[list[ExportResult], UnitSystem, AdamsMapping]:
+    """The result sets of an export of ``samples``, values in the file's units.
+
+    mapping : the ``data.adams`` mapping (a dict as in the YAML, or parsed); default
+        ``robot.data['adams']``, else :func:`default_mapping`.
+    units : kind → unit of the file (``length``, ``angle``, ``force``, ``moment``,
+        ``time``); default ``data.adams.units`` of the mapping, else :data:`DEFAULT_UNITS`.
+    cm_offsets : body → [x, y, z], replacing the mapping's ``cm_offset`` (same unit:
+        ``offset_unit``, else the file's length unit).
+
+    Returns (results, unit system, parsed mapping); parts first (bodies in robot order),
+    then the force results (hinges in robot order).
+    """
+    parsed, raw = _mapping(robot, mapping)
+    if units is None:
+        units = raw.get("units") if isinstance(raw, Mapping) and raw.get("units") else DEFAULT_UNITS
+    system = UnitSystem.from_mapping(units)
+    f = {
+        k: system.factor(k)
+        for k in (
+            "time",
+            "length",
+            "angle",
+            "velocity",
+            "acceleration",
+            "angular_velocity",
+            "angular_acceleration",
+            "force",
+            "torque",
+        )
+    }
+    offset_unit = parsed.offset_unit or system.unit("length")
+    to_m = factor("length", offset_unit)
+    cm_offsets = cm_offsets or {}
+    for name in cm_offsets:
+        if name not in robot.body_names:
+            raise ValueError(
+                f"cm_offsets: unknown body {name!r}; expected one of {robot.body_names}"
+            )
+
+    A = rotation_from_quaternion(samples.quaternion)  # (n, nb, 3, 3), world from body
+    r_cm, v_cm = centroid_motion(robot, samples)
+    w, wd, a_cm = samples.omega, samples.omegadot, samples.acc
+    results: list[ExportResult] = []
+    for b, part in enumerate(parsed.bodies):
+        c = np.asarray(cm_offsets.get(part.body, part.cm_offset), dtype=float) * to_m
+        R = A[:, b] @ rotation_from_quaternion(part.frame).T  # world from part
+        rv = R @ c  # LPRF origin → centroid, world, m
+        wb, wdb = w[:, b], wd[:, b]
+        x_o = r_cm[:, b] - rv
+        v_o = v_cm[:, b] - np.cross(wb, rv)
+        a_o = a_cm[:, b] - np.cross(wdb, rv) - np.cross(wb, np.cross(wb, rv))
+        psi, theta, phi = euler313_from_matrix(R)
+        name = part.result or f"{part.part}_XFORM"
+        res = ExportResult(name, part.part, "Part")
+        groups = (
+            (("X", "Y", "Z"), "length", x_o),
+            (("PSI", "THETA", "PHI"), "angle", np.stack([psi, theta, phi], axis=1)),
+            (("VX", "VY", "VZ"), "velocity", v_o),
+            (("WX", "WY", "WZ"), "angular_velocity", wb),
+            (("ACCX", "ACCY", "ACCZ"), "acceleration", a_o),
+            (("WDX", "WDY", "WDZ"), "angular_acceleration", wdb),
+        )
+        for comps, kind, vals in groups:
+            for k, comp in enumerate(comps):
+                res.components.append((comp, kind, vals[:, k] / f[kind]))
+        results.append(res)
+
+    for j, hinge in enumerate(parsed.hinges):
+        F, M = samples.force[:, j], samples.moment[:, j]
+        if len(hinge.sources) == 1:
+            parts = [(F, M)]
+        elif len(hinge.sources) == 2:
+            u = A[:, j] @ robot.joints[j].axis_child  # world hinge axis
+            tau = np.sum(M * u, axis=1, keepdims=True) * u
+            parts = [(F, M - tau), (np.zeros_like(F), tau)]
+        else:
+            raise ValueError(
+                f"{hinge.key}: the writer splits a hinge wrench into at most two results "
+                f"(joint + actuator), got {len(hinge.sources)}"
+            )
+        for k, (source, (Fk, Mk)) in enumerate(zip(hinge.sources, parts, strict=True)):
+            upper = source.result.upper()
+            ent_type = (
+                "Joint"
+                if k == 0
+                else ("Joint_Motion" if upper.startswith("MOTION") else "Single_Component_Force")
+            )
+            res = ExportResult(source.result, source.result, ent_type)
+            for m, comp in enumerate(("FX", "FY", "FZ")):
+                res.components.append((comp, "force", source.sign * Fk[:, m] / f["force"]))
+            for m, comp in enumerate(("TX", "TY", "TZ")):
+                res.components.append((comp, "torque", source.sign * Mk[:, m] / f["torque"]))
+            results.append(res)
+    return results, system, parsed
+
+
+# ---------------------------------------------------------------------------------------
+# text output
+# ---------------------------------------------------------------------------------------
+def _atomic_write(path, text: str) -> None:
+    path = Path(path)
+    tmp = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def _block(
+    values: np.ndarray, fmt: str, sep: np.ndarray, prefix: str = "", suffix: str = ""
+) -> str:
+    """The text of an (n, m) array: ``prefix`` + row values each followed by its ``sep``
+    (shape (m,)) + ``suffix``, for every row; formatted element-wise by numpy."""
+    tokens = np.char.add(np.char.mod(fmt, values), sep[None, :]).astype(object)
+    if prefix:
+        tokens[:, 0] = prefix + tokens[:, 0]
+    if suffix:
+        tokens[:, -1] = tokens[:, -1] + suffix
+    return "".join(tokens.ravel().tolist())
+
+
+def _date(date: str | None) -> str:
+    return date or _dt.datetime.now().strftime("%Y-%m-%d %H:%M:%S")
+
+
+def write_spreadsheet(
+    samples,
+    robot,
+    path,
+    *,
+    mapping=None,
+    units: Mapping[str, str] | None = None,
+    cm_offsets: Mapping | None = None,
+    shuffle_seed: int | None = None,
+    model: str = "model",
+    analysis: str = "Last_Run",
+    date: str | None = None,
+) -> None:
+    """Write an Adams/View spreadsheet export (*File → Export → Spreadsheet*).
+
+    Tab-separated, strings in double quotes: the model-name line, the date line, a blank
+    line, the table of results (``Result ID``, ``Result Type``, ``I Marker ID``, ``J Marker
+    ID``, ``Result Title``), a blank line, the column names
+    ``.{model}.{analysis}.{RESULT}.{COMPONENT}`` (one TIME column first) and the numbers
+    (``%.16e``).  Like Adams, the file does not state its units: read it with the same
+    ``units`` in ``data.adams.units``.
+
+    samples, robot : the trajectory and its robot.  mapping, units, cm_offsets : see
+    :func:`export_results`.  shuffle_seed : permute the columns (TIME included) with this
+    seed.  path : written atomically.
+    """
+    results, system, _ = export_results(
+        samples, robot, mapping=mapping, units=units, cm_offsets=cm_offsets
+    )
+    t_factor = system.factor("time")
+    first = results[0].name if results else "time"
+    names = [f".{model}.{analysis}.{first}.TIME"]
+    columns = [np.asarray(samples.time, float) / t_factor]
+    for res in results:
+        for comp, _, vals in res.components:
+            names.append(f".{model}.{analysis}.{res.name}.{comp}")
+            columns.append(vals)
+    order = np.arange(len(names))
+    if shuffle_seed is not None:
+        order = np.random.default_rng(shuffle_seed).permutation(len(names))
+    names = [names[i] for i in order]
+    data = np.column_stack([columns[i] for i in order])
+
+    stamp = _date(date)
+    day, clock = stamp.split(" ", 1) if " " in stamp else (stamp, "")
+    head = [
+        f'"Adams View model name: {model}"',
+        f'\t"{day[:8]}"\t"{day[8:]} {clock}      "',
+        "",
+        '" Result ID"\t"Result Type"\t"I Marker ID"\t"J Marker ID"\t"Result Title"',
+    ]
+    kinds = {"Part": "Part", "Joint": "Joint", "Joint_Motion": "Motion"}
+    for res in results:
+        kind = kinds.get(res.ent_type, "Sforce")
+        marker = "(N/A)" if kind == "Part" else f"{res.name}.I"
+        jmarker = "(N/A)" if kind == "Part" else f"{res.name}.J"
+        head.append(f'"{res.name}"\t"{kind:>10}"\t"{marker:>10}"\t"{jmarker:>10}"\t"(No Comment)"')
+    head.append("")
+    head.append("\t".join(f'"{n}"' for n in names))
+    sep = np.full(len(names), "\t", dtype=object).astype(str)
+    sep[-1] = "\n"
+    text = "\n".join(head) + "\n" + _block(data, "%.16e", sep)
+    _atomic_write(path, text)
+
+
+def write_xrf(
+    samples,
+    robot,
+    path,
+    *,
+    mapping=None,
+    units: Mapping[str, str] | None = None,
+    cm_offsets: Mapping | None = None,
+    shuffle_seed: int | None = None,
+    model: str = "model",
+    analysis: str = "Last_Run",
+    date: str | None = None,
+) -> None:
+    """Write an Adams XRF results file (``.res``), as Adams Solver does.
+
+    ``<Results xmlns="http://www.mscsoftware.com/:xrf10">`` with a ``<Bibliography>``, one
+    ``<Analysis>`` holding ``<ModelInfo>``, ``<Units angle= length= mass= time=>``, the
+    ``<StepMap>`` of ``<Entity name= entity= entType= objectId=>`` elements whose
+    ``<Component name= unitsValue= id=>`` give each value's position, then three ``<Data>``
+    blocks: ``modelInput_001`` (one ``input`` step, values before assembly: zeros here),
+    ``initialConditions_001`` (the state at the first time) and ``dynamic_001`` (one
+    ``dynamic`` step per sample), values whitespace-separated, 6 to a line, ``%.17g``.
+    Component ids run as in Adams: the time, then the parts' positions, then their
+    velocities, then their accelerations, then the force results; ``shuffle_seed``
+    permutes them (and the order of the entities) instead.
+
+    samples, robot : the trajectory and its robot.  mapping, units, cm_offsets : see
+    :func:`export_results`.  path : written atomically.
+    """
+    results, system, _ = export_results(
+        samples, robot, mapping=mapping, units=units, cm_offsets=cm_offsets
+    )
+    spell = _unit_strings(system)
+    t_factor = system.factor("time")
+
+    # ids in Adams's order: positions, velocities, accelerations, forces
+    stage = {
+        "X": 0, "Y": 0, "Z": 0, "PSI": 0, "THETA": 0, "PHI": 0,
+        "VX": 1, "VY": 1, "VZ": 1, "WX": 1, "WY": 1, "WZ": 1,
+        "ACCX": 2, "ACCY": 2, "ACCZ": 2, "WDX": 2, "WDY": 2, "WDZ": 2,
+    }  # fmt: skip
+    slots = []  # (stage, result index, component index)
+    for r, res in enumerate(results):
+        for c, (comp, _, _) in enumerate(res.components):
+            slots.append((stage.get(comp, 3), r, c))
+    slots.sort()
+    ids = {(r, c): k + 2 for k, (_, r, c) in enumerate(slots)}
+    entity_order = list(range(len(results)))
+    if shuffle_seed is not None:
+        rng = np.random.default_rng(shuffle_seed)
+        perm = rng.permutation(len(slots)) + 2
+        ids = {key: int(perm[k]) for k, key in enumerate(ids)}
+        entity_order = [int(i) for i in rng.permutation(len(results))]
+    m = len(slots) + 1
+    n = samples.n_samples
+    values = np.empty((n, m))
+    values[:, 0] = np.asarray(samples.time, float) / t_factor
+    for (r, c), k in ids.items():
+        values[:, k - 1] = results[r].components[c][2]
+
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        '<Results xmlns="http://www.mscsoftware.com/:xrf10">',
+        "<Bibliography>",
+        f'<File URI="file://{Path(path).name}" schema="xrf" version="2.0.0.0" '
+        f'publicationDate="{_date(date)}" />',
+        '<Corporation author="MSC.Software" URI="http://www.mscsoftware.com/" />',
+        '<Author user="sixdof_id" name="-unknown name-" />',
+        '<Revision version="1" derivedFrom="-unknown-">',
+        "<Comment>",
+        "written by sixdof_id.io.adams_export from a Samples object",
+        "</Comment>",
+        "</Revision>",
+        "</Bibliography>",
+        f"<Analysis name={quoteattr(analysis)} executionDate={quoteattr(_date(date))} "
+        'Solver="sixdof_id (Adams XRF layout)"  script="-unknown-">',
+        "<Bibliography>",
+        '<Application name="sixdof_id" version="0" />',
+        "</Bibliography>",
+        f"<ModelInfo title={quoteattr('Adams View model name: ' + model)} "
+        'creationDate="-unknown-" checksum="-unknown-" />',
+    ]
+    mass = system.units.get("mass", "kg")
+    units_attrs = (
+        f'<Units angle="{spell["angle"]}" length="{spell["length"]}" '
+        f'mass="{_adams_unit(mass)}" time="{spell["time"]}"'
+    )
+    if spell["force"] != "newton":
+        units_attrs += f' force="{spell["force"]}"'
+    lines.append(units_attrs + " />")
+    lines.append('<StepMap name="map_001">')
+    lines.append('<Entity name="time">')
+    lines.append(f'<Component name="TIME" unitsValue="{spell["time"]}" id="1" />')
+    lines.append("</Entity>")
+    object_ids: dict[str, int] = {}
+    for r in entity_order:
+        res = results[r]
+        object_ids[res.ent_type] = object_ids.get(res.ent_type, 0) + 1
+        oid = object_ids[res.ent_type] + (1 if res.ent_type == "Part" else 0)  # ground is 1
+        lines.append(
+            f"<Entity name={quoteattr(res.name)} entity={quoteattr(res.entity)} "
+            f'entType="{res.ent_type}" objectId="{oid}">'
+        )
+        for c, (comp, kind, _) in enumerate(res.components):
+            lines.append(
+                f'<Component name="{comp}" unitsValue="{spell[kind]}" id="{ids[(r, c)]}" />'
+            )
+        lines.append("</Entity>")
+    lines.append("</StepMap>")
+
+    sep = np.full(m, " ", dtype=object)
+    sep[0] = "\n"
+    sep[_STEP_VALUES_PER_LINE::_STEP_VALUES_PER_LINE] = "\n"
+    sep[-1] = "\n"
+    sep = sep.astype(str)
+    zeros = np.zeros((1, m))
+    text = "\n".join(lines) + "\n"
+    text += '<Data name="modelInput_001" id="1">\n'
+    text += _block(zeros, "%.17g", sep, '<Step type="input">\n', "</Step>\n")
+    text += "</Data>\n"
+    text += '<Data name="initialConditions_001" id="2">\n'
+    text += _block(values[:1], "%.17g", sep, '<Step type="initialConditions">\n', "</Step>\n")
+    text += "</Data>\n"
+    text += '<Data name="dynamic_001" id="3">\n'
+    text += _block(values, "%.17g", sep, '<Step type="dynamic">\n', "</Step>\n")
+    text += "</Data>\n"
+    text += '<TerminationStatus runTermObject="" runStatus="Successful" />\n'
+    text += "</Analysis>\n</Results>\n"
+    _atomic_write(path, text)
