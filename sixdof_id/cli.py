@@ -106,7 +106,6 @@ def main():
 @click.argument("config", type=click.Path(dir_okay=False))
 def info(config):
     """Print bodies with their parameters, hinges and the incidence matrix S."""
-    from rich.console import Console
     from rich.table import Table
 
     robot = _load_robot(config)
