@@ -339,5 +339,40 @@ def check(config, data, form):
         sys.exit(EXIT_EXPECT_FAILED)
 
 
+# ---------------------------------------------------------------------------------------
+@main.command()
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.argument("data", type=click.Path(dir_okay=False, allow_dash=True))
+@click.option(
+    "--output",
+    "-o",
+    "output",
+    type=click.Path(file_okay=False),
+    default="figures",
+    show_default=True,
+    help="Directory for the PNG files (created if needed).",
+)
+@click.option(
+    "--times",
+    "times",
+    default="all",
+    show_default=True,
+    help="Samples used for the identification: 'all' or START:STOP:STEP.",
+)
+@click.option(
+    "--constraints", "form", type=click.Choice(["dot", "paper"]), default="dot", show_default=True
+)
+def plot(config, data, output, times, form):
+    """Plot the measured groups, the identified parameters and the residuals (PNG files)."""
+    from .plot import PlotUnavailable, plot_command_impl
+
+    try:
+        paths = _run(plot_command_impl, config, data, output, times, form=form)
+    except PlotUnavailable as exc:
+        raise UserError(_escape(str(exc))) from None
+    for path in paths:
+        click.echo(str(path))
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()
