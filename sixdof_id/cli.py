@@ -202,7 +202,40 @@ def info(config):
     show_default=True,
     help="fast: linear-time tree sweeps; dense: 78×78 reference solves.",
 )
-def solve(config, data, time_, times, method, form, fmt, output, expect, rtol, atol, engine):
+@click.option(
+    "--noise",
+    "noise_model",
+    type=click.Choice(["none", "chain", "body"]),
+    default="none",
+    show_default=True,
+    help="Noise-robust identification: chain = orientation fusion + whole-chain GLS; "
+    "body = fusion + per-body weighted LS.",
+)
+@click.option(
+    "--filter",
+    "filter_",
+    default="none",
+    show_default=True,
+    help="Zero-phase low-pass of every channel first: 'auto', 'none' or a cut-off in Hz.",
+)
+@click.option("--filter-order", type=int, default=4, show_default=True)
+def solve(
+    config,
+    data,
+    time_,
+    times,
+    method,
+    form,
+    fmt,
+    output,
+    expect,
+    rtol,
+    atol,
+    engine,
+    noise_model,
+    filter_,
+    filter_order,
+):
     """Identify masses, inertias and constraint multipliers from measured DATA."""
     import json
 
@@ -236,6 +269,9 @@ def solve(config, data, time_, times, method, form, fmt, output, expect, rtol, a
         method=method,
         form=form,
         engine=engine,
+        noise_model=noise_model,
+        filter_hz=_filter_option(filter_),
+        filter_order=filter_order,
     )
     out = result.to_dict()
     text = report.render(
@@ -262,6 +298,24 @@ def solve(config, data, time_, times, method, form, fmt, output, expect, rtol, a
         click.echo(
             f"--expect {expect}: all {len(reference['parameters'])} parameters match", err=True
         )
+
+
+def _filter_option(value: str):
+    """--filter: 'none' → None, 'auto', or a positive cut-off frequency in Hz."""
+    v = value.strip().lower()
+    if v == "none":
+        return None
+    if v == "auto":
+        return "auto"
+    try:
+        hz = float(v)
+    except ValueError:
+        raise UserError(
+            f"--filter: expected 'auto', 'none' or a cut-off in Hz, got {value!r}"
+        ) from None
+    if not hz > 0:
+        raise UserError(f"--filter: the cut-off must be a positive frequency in Hz, got {value!r}")
+    return hz
 
 
 def _stdout_console():

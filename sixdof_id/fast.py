@@ -33,8 +33,8 @@ For body c with inner hinge j, the translation rows give λ_j1..3 = m_c(a_c − 
 (k: the children of c) exactly.  The moment rows, 3 equations for λ_j4, λ_j5, are solved by
 least squares (2×2 normal equations), and λ_j6 from the Λ-direction row.  For consistent
 data this is the unique solution, equal to the dense global least squares.  For inconsistent
-data the two differ: the sweep satisfies every translation row and both rotation rows of each
-hinge exactly and leaves the whole residual of body c on the direction w1 × w2 — the hinge
+data the two differ: the sweep satisfies every translation row and every Λ-direction row
+exactly and leaves the residual of body c's moment rows on the direction w1 × w2 — the hinge
 axis, the actuator direction; the dense path spreads it over all 42 rows.  The reported
 residual is the dense one, ‖Φ_qᵀλ − (Q − M·q̈)‖/‖Q − M·q̈‖ of the sweep's λ, from the block
 structure: ‖ ‖² = Σ_c 4·|μ_c|² (μ_c, the moment residual of body c; the translation and
@@ -67,12 +67,17 @@ check is σ_min/σ_max of the 3×2 [w1 w2].  The ``paper`` form is rank-deficien
 robot by design (SPEC §4); for it, and for samples where a ``dot`` hinge degenerates,
 :func:`multipliers_and_closing` uses the dense reference paths — correctness over speed.
 
-Layout
-------
-Arrays that this module creates for other modules (:func:`body_state`, :func:`regressors`)
-have the public shapes (n, n_bodies, …) but component-major memory (n_bodies, …, n): every
-per-body component is a contiguous run of samples.  Values are the same as the reference
-modules'; only the strides differ (``einsum`` over samples runs about 10× faster on it).
+Layout and speed
+----------------
+Arrays that this module creates for other modules (A, ω(i), ω̇(i), Λ̇, Λ̈ of
+:func:`body_state`; every array of :func:`regressors`) have the public shapes
+(n, n_bodies, …) but component-major memory (n_bodies, …, n): every per-body component is a
+contiguous run of samples.  Values equal the reference modules' (to rounding); only the
+strides differ, and ``einsum`` over samples (``identify``) runs about 10× faster on them.
+Inside, samples are processed in blocks of :data:`CHUNK` so that the
+temporaries stay in cache; the loops run over bodies, hinges and blocks, never over
+single samples.  Cost per sample and hinge, in element-wise operations: ≈ 120 for λ,
+≈ 170 for the data check, ≈ 330 for the closing check.
 """
 
 from __future__ import annotations
@@ -462,7 +467,7 @@ class FastResult:
     data_residual : (n,) ‖Φ_q·q̈ − ζ‖.  data_residual_rel : (n,) that over
         ‖Φ_q‖_F·‖q̈‖ + ‖ζ‖ (``multipliers.data_check``).
     force, moment : (n, nh, 3) the hinge constraint wrenches of λ, N and N·m, world
-        (``dynamics.constraint_wrenches``).
+        (``dynamics.constraint_wrenches``); ``force`` is a view of ``lam``.
     qddot_fwd : (n, 7·nb) q̈_fwd, only when asked for (``want_qddot=True``), else None.
     dense : True where the dense reference paths produced the values (``paper`` form or a
         degenerate ``dot`` hinge).

@@ -9,7 +9,7 @@ over samples (loops run over bodies and hinges only):
 - :func:`lowpass` — zero-phase Butterworth filtering of every channel (quaternions made
   sign-continuous, filtered, renormalized); :func:`dof_factor_for_filter` is the number of
   correlated filtered samples per independent one, so that ``regression`` inflates σ
-  honestly; :func:`auto_cutoff` picks the cut-off from the spectrum of ω̇.
+  honestly; :func:`auto_cutoff` picks the cut-off from the data's own spectrum.
 - :func:`fuse_attitude` — the orientation re-estimated from the quaternions *and* the
   angular velocity (a linear smoother): integrated ω is far less noisy than Λ at all but
   the lowest frequencies.  Orientation noise reaches the rotation equations multiplied by
@@ -22,7 +22,9 @@ over samples (loops run over bodies and hinges only):
   it enters once, and the fit is the maximum-likelihood one for Gaussian white noise.
 - :func:`robust_regressors` — per-body GLS instead: the noise propagated into each row's
   covariance and the rows whitened, so that ``identify.identify`` runs unchanged.
-- :func:`robust_identify` — the single entry point for ``solve``.
+- :func:`prepare` — noise estimate, fusion and filter of a full (uniformly sampled)
+  record; :func:`robust_identify` — the single entry point for ``solve``;
+  :func:`check_tolerance` — tolerances of the per-sample checks for noisy data.
 
 What filtering does and does not do.  The regressors are smooth (their spectrum ends far
 below any sensible cut-off), so least squares already ignores the noise above the signal
@@ -41,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
+from scipy.integrate import trapezoid
 
 from . import regression
 from .identify import (
@@ -126,7 +129,7 @@ def sample_rate(samples: Samples, rtol: float = 1e-3) -> float:
     """The sampling rate in Hz; ValueError unless the samples are uniformly spaced."""
     t = np.asarray(samples.time, dtype=float)
     if t.size < 2:
-        raise ValueError("filtering needs at least two samples; this record has fewer")
+        raise ValueError("filtering or fusing needs at least two samples; this record has fewer")
     dt = np.diff(t)
     h = float(np.median(dt))
     if not (h > 0 and np.all(np.abs(dt - h) <= rtol * h)):
@@ -210,6 +213,31 @@ def describe_noise(noise: dict, samples: Samples) -> str:
     )
 
 
+def check_tolerance(
+    noise: dict,
+    samples: Samples,
+    dof_factor: float = 1.0,
+    k: float = 3.0,
+    floor: float = 1e-6,
+    groups=("acc", "omegadot", "moment"),
+) -> float:
+    """A relative tolerance for the per-sample checks of noisy data (data check, multiplier
+    residual): k × the median relative noise σ/RMS of ``groups`` / √dof_factor, at least
+    ``floor`` (the noise-free tolerance).  ``noise`` is the σ of ``samples`` as checked:
+    ``Prepared.noise`` for prepared samples (already reduced by the filter), or the
+    unfiltered σ with the filter's ``dof_factor``.  At 1 % noise the data check gives
+    ≈ 3e-3 (5e-4 low-passed) against a tolerance of 3e-2 (6e-3); residuals of data that
+    misfit the model (wrong lengths, frames, units) are of order 0.1–1.
+    """
+    rms = channel_rms(samples)
+    rel = []
+    for g in groups:
+        ok = rms[g] > 1e-9 * max(float(np.max(rms[g])), 1e-300)
+        rel.append(np.asarray(noise[g])[ok] / rms[g][ok])
+    level = float(np.median(np.concatenate(rel))) if rel else 0.0
+    return max(floor, k * level / math.sqrt(max(dof_factor, 1.0)))
+
+
 # ---------------------------------------------------------------------------------------
 # filtering
 # ---------------------------------------------------------------------------------------
@@ -286,7 +314,7 @@ def dof_factor_for_filter(rate: float, cutoff_hz: float, order: int = 4) -> floa
     """
     sos = butter_sos(rate, cutoff_hz, order)
     w, h = signal.sosfreqz(sos, worN=1 << 15)
-    share = float(np.trapezoid(np.abs(h) ** 4, w) / np.pi)
+    share = float(trapezoid(np.abs(h) ** 4, w) / np.pi)
     return max(1.0, 1.0 / share)
 
 
@@ -630,11 +658,25 @@ def fused_rotation_scale(samples: Samples, noise: dict) -> np.ndarray:
 
 
 def prepare(samples: Samples, *, cutoff_hz=None, order: int = 4, noise=None, trim=None, fuse=True):
-    """Estimate the noise, fuse the orientation, filter if asked, work out the σ factor."""
+    """Estimate the noise, fuse the orientation, low-pass if asked, work out the σ factor.
+
+    samples : the full, uniformly sampled record (ValueError otherwise).
+    cutoff_hz : None, 'auto' or Hz (:func:`resolve_cutoff`); order : Butterworth order.
+    noise : per-channel σ of ``samples`` (default: :func:`estimate_noise`).
+    trim : samples to leave out at each end after filtering (default ⌈rate/cut-off⌉).
+    fuse : re-estimate the orientation from Λ and ω (:func:`fuse_attitude`), per body
+        unless they disagree (:func:`fusion_misfit` > FUSION_MISFIT_MAX).
+
+    Returns a :class:`Prepared`: the samples to identify from *and* to compute the
+    per-sample outputs from, their noise σ, dof_factor, the start-up trim, simulated
+    fused-orientation errors (for :func:`identify_chain`) and notes in words.
+    """
     notes = []
     if noise is None:
         noise = estimate_noise(samples)
         notes.append(describe_noise(noise, samples))
+    else:
+        notes.append("noise levels as given by the caller")
     noise = _floored(noise, samples)
     draws = None
     if fuse:
@@ -670,7 +712,8 @@ def prepare(samples: Samples, *, cutoff_hz=None, order: int = 4, noise=None, tri
         draws = signal.sosfiltfilt(sos, draws, axis=0, padlen=filter_padlen(rate, fc, order))
     k = int(math.ceil(rate / fc)) if trim is None else int(trim)
     k = min(k, max(0, (samples.n_samples - 2) // 4))
-    scaled = {g: v / math.sqrt(df) for g, v in noise.items()}
+    # white noise is reduced by the filter; the fused orientation error is low-frequency
+    scaled = {g: v if (g == "quaternion" and fuse) else v / math.sqrt(df) for g, v in noise.items()}
     auto = isinstance(cutoff_hz, str) and cutoff_hz.strip().lower() == "auto"
     notes.append(
         f"low-pass {fc:.4g} Hz{' (auto: from the data spectrum)' if auto else ''} zero-phase "
@@ -1030,6 +1073,7 @@ class RobustResult:
     samples : the samples it identified from (filtered when a cut-off was given): use them
         for the per-sample outputs (multipliers, closing and data checks) too.
     dof_factor : the σ inflation² applied for correlated residuals.  notes : sentences.
+    noise : per-channel σ of ``samples`` (for :func:`check_tolerance`).
     """
 
     identification: Identification
@@ -1037,6 +1081,7 @@ class RobustResult:
     dof_factor: float
     cutoff_hz: float | None
     notes: list
+    noise: dict | None = None
 
 
 def robust_identify(
@@ -1072,7 +1117,7 @@ def robust_identify(
     if estimator == "body":
         reg, notes = _body_regressors(robot, prep, weighting, structural)
         ident = identify(robot, reg, "lsq", structural, None, prep.dof_factor)
-        return RobustResult(ident, prep.samples, prep.dof_factor, prep.cutoff_hz, notes)
+        return RobustResult(ident, prep.samples, prep.dof_factor, prep.cutoff_hz, notes, prep.noise)
     ident = identify_chain(
         robot,
         prep.samples,
@@ -1089,4 +1134,4 @@ def robust_identify(
         "the inverse dynamics of its outer bodies, weighted by the full per-sample noise "
         "covariance" + (" (channel noise only)" if weighting == "none" else "")
     )
-    return RobustResult(ident, prep.samples, prep.dof_factor, prep.cutoff_hz, notes)
+    return RobustResult(ident, prep.samples, prep.dof_factor, prep.cutoff_hz, notes, prep.noise)

@@ -45,11 +45,12 @@ class SolveResult:
     closing_substitutes: list[str]
     source: str = "<memory>"
     notes: list[str] = field(default_factory=list)
+    data_rtol: float = DATA_RESIDUAL_RTOL
 
     # ---- verdicts -----------------------------------------------------------------------
     @property
     def data_fits(self) -> bool:
-        return bool(np.all(self.data_residual_rel <= DATA_RESIDUAL_RTOL))
+        return bool(np.all(self.data_residual_rel <= self.data_rtol))
 
     def diagnostics(self) -> dict:
         nh = len(self.robot.joints)
@@ -61,6 +62,7 @@ class SolveResult:
             "data_residual": float(self.data_residual.max()),
             "data_residual_rel": float(self.data_residual_rel.max()),
             "data_fits_model": self.data_fits,
+            "data_residual_tolerance": self.data_rtol,
             "multiplier_residual": _nanmax(self.multiplier_residual),
             "multipliers_valid": bool(self.lam_valid.all()),
             "closing_check_rel_error": _nanmax(self.closing_error),
@@ -168,12 +170,19 @@ def solve(
     engine: str = "dense",
     weights: dict | None = None,
     dof_factor: float = 1.0,
+    identification: Identification | None = None,
+    check_rtol: float | None = None,
+    extra_notes=(),
 ) -> SolveResult:
     """Identify, compute multipliers and run the checks on already-selected ``samples``.
 
     method : 'paper' or 'lsq'; default 'paper' for one sample, 'lsq' for several.
     form : rotation-constraint form, 'dot' or 'paper' (SPEC §4).
     engine : 'dense' (reference, batched 78×78 / SVD) or 'fast' (tree sweeps, ``fast``).
+    identification : parameters identified elsewhere (the noise-robust path); then only
+        the multipliers and checks are computed here.
+    check_rtol : relative tolerance of the data check and multiplier residual for noisy
+        data (``noise.check_tolerance``); default the noise-free 1e-6.
     """
     from . import multipliers as mp
 
@@ -181,8 +190,13 @@ def solve(
     if method is None:
         method = "paper" if n == 1 else "lsq"
     state = state_from_samples(samples)
-    reg = regressors(robot, state, samples.force, samples.moment)
-    ident = identify(robot, reg, method, structural_analysis(robot), weights, dof_factor)
+    if identification is None:
+        reg = regressors(robot, state, samples.force, samples.moment)
+        ident = identify(robot, reg, method, structural_analysis(robot), weights, dof_factor)
+    else:
+        ident = identification
+    data_tol = DATA_RESIDUAL_RTOL if check_rtol is None else check_rtol
+    mult_tol = MULTIPLIER_RESIDUAL_RTOL if check_rtol is None else check_rtol
     masses, inertias, subs = model_parameters(robot, ident)
 
     if engine == "fast":
@@ -208,8 +222,17 @@ def solve(
             )
 
     full = 6 * len(robot.joints)
-    valid = (ranks == full) & (mres <= MULTIPLIER_RESIDUAL_RTOL)
-    notes = list(samples.notes)
+    if check_rtol is None:  # exact data: λ must balance the dynamics at every sample
+        valid = (ranks == full) & (mres <= mult_tol)
+    else:  # noisy data: λ is a least-squares fit; its residual is reported, not judged
+        valid = ranks == full
+        over = int(np.sum(mres > mult_tol))
+        if over:
+            extra_notes = list(extra_notes) + [
+                f"the multiplier residual exceeds the noise tolerance {mult_tol:.3g} at {over} "
+                f"of {n} samples (median {np.median(mres):.3g}, max {np.max(mres):.3g})"
+            ]
+    notes = list(samples.notes) + [n for n in extra_notes if n not in samples.notes]
     if not np.all(ranks == full):
         notes.append(
             f"Φ_q is rank-deficient (rank {int(ranks.min())} < {full}) with the {form!r} "
@@ -226,10 +249,10 @@ def solve(
     force, moment = constraint_wrenches(robot, state.A, np.nan_to_num(lam), form)
     force[~valid] = np.nan
     moment[~valid] = np.nan
-    if np.any(dc_rel > DATA_RESIDUAL_RTOL):
+    if np.any(dc_rel > data_tol):
         notes.append(
             f"the data do not fit the model: ‖Φ_q·q̈ − ζ‖ reaches {dc_rel.max():.3g} relative "
-            f"(tolerance {DATA_RESIDUAL_RTOL:g}); check lengths, units, frames and the column "
+            f"(tolerance {data_tol:g}); check lengths, units, frames and the column "
             "mapping (run `sixdof-id check`)"
         )
     if samples.interpolated.any():
@@ -254,6 +277,7 @@ def solve(
         closing_substitutes=subs,
         source=samples.source,
         notes=notes,
+        data_rtol=data_tol,
     )
 
 
@@ -266,16 +290,29 @@ def run_solve(
     method: str | None = None,
     form: str = "dot",
     engine: str = "dense",
+    noise_model: str = "none",
+    filter_hz=None,
+    filter_order: int = 4,
     **kw,
 ) -> SolveResult:
     """Select the sample times (INTERFACES ``--time`` / ``--times``), then :func:`solve`.
 
     times : list of s, each taken from the data or interpolated between samples.
     times_spec : 'START:STOP:STEP' or 'all'.  Neither: 1.2 s, or the middle of the data
-    if 1.2 s lies outside it.
+        if 1.2 s lies outside it (but every sample when a noise option is given).
+    noise_model : 'none', 'body' or 'chain' (``noise.robust_identify``: orientation fusion
+        and weighted least squares per body, or over the whole chain).
+    filter_hz : None, 'auto' or a low-pass cut-off in Hz (zero-phase Butterworth).
+    With a noise option the parameters are identified from every sample in the span of
+    the chosen times, and the multipliers and checks use the fused/filtered samples with a
+    noise-aware tolerance.
     """
+    from .io import DataError
     from .io.resample import default_time, parse_times_option, select_times
 
+    robust = noise_model != "none" or filter_hz is not None
+    if robust and times is None and times_spec is None:
+        times_spec = "all"
     if times_spec is not None and times_spec.strip().lower() == "all":
         selected = samples
     elif times_spec is not None:
@@ -283,4 +320,38 @@ def run_solve(
         selected = select_times(samples, grid)
     else:
         selected = select_times(samples, list(times) if times else [default_time(samples)])
-    return solve(robot, selected, method=method, form=form, engine=engine, **kw)
+    if not robust:
+        return solve(robot, selected, method=method, form=form, engine=engine, **kw)
+
+    from . import noise
+
+    if method == "paper":
+        raise DataError("--noise and --filter pool every sample by least squares; use --method lsq")
+    t0, t1 = float(selected.time.min()), float(selected.time.max())
+    window = samples.take((samples.time >= t0 - 1e-9) & (samples.time <= t1 + 1e-9))
+    try:
+        rob = noise.robust_identify(
+            robot,
+            window,
+            estimator="body" if noise_model == "none" else noise_model,
+            weighting="none" if noise_model == "none" else "auto",
+            fuse=noise_model != "none",
+            cutoff_hz=filter_hz,
+            order=filter_order,
+        )
+    except ValueError as exc:
+        raise DataError(f"{samples.source}: {exc}") from None
+    outputs = select_times(rob.samples, selected.time)
+    notes = list(rob.notes) + [
+        f"identified from all {window.n_samples} samples in [{t0:g}, {t1:g}] s"
+    ]
+    return solve(
+        robot,
+        outputs,
+        method="lsq",
+        form=form,
+        engine=engine,
+        identification=rob.identification,
+        check_rtol=noise.check_tolerance(rob.noise, rob.samples),
+        extra_notes=notes,
+    )

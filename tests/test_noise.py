@@ -201,6 +201,19 @@ def test_fuse_attitude_reduces_orientation_noise(long_clean):
     assert np.all((drawn > after / 3) & (drawn < 3 * after)), (drawn, after)
 
 
+def test_fusion_is_skipped_where_omega_disagrees(paper_robot, long_clean, structural):
+    noisy = noise.add_noise(long_clean, 0.01, seed=6)
+    est = noise._floored(noise.estimate_noise(noisy), noisy)
+    misfit = noise.fusion_misfit(noisy, noise.fuse_attitude(noisy, est), est)
+    assert np.all((misfit > 0.8) & (misfit < 1.5)), misfit
+    bad = noise._with_groups(noisy, {g: getattr(noisy, g).copy() for g in GROUPS})
+    bad.omega[:, 3] *= 1.2  # B4's ω in wrong units
+    res = noise.robust_identify(paper_robot, bad, structural)
+    assert any("not fused for B4:" in s for s in res.notes), res.notes
+    np.testing.assert_array_equal(res.samples.quaternion[:, 3], bad.quaternion[:, 3])
+    assert not np.array_equal(res.samples.quaternion[:, 2], bad.quaternion[:, 2])
+
+
 @pytest.mark.parametrize("rate", [200.0, 1000.0])
 def test_fuse_attitude_leaves_clean_data_alone(paper_robot, rate):
     clean = sim.generate(paper_robot, sim.multisine_motion(6, seed=3), 0.5, rate)
