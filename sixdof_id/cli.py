@@ -69,8 +69,8 @@ def _load_data(path: str, robot, **kw):
     return _run(load_samples, path, robot, **kw)
 
 
-def write_atomic(path: str, text: str, protect: list[str]) -> None:
-    """Write ``text`` to ``path`` via a temporary file and a rename; never over an input."""
+def check_output_path(path: str, protect: list[str]) -> Path:
+    """Validate ``--output`` before any work: never an input file, a writable file path."""
     target = Path(path).resolve()
     for p in protect:
         if p and p != "-" and Path(p).exists() and Path(p).resolve() == target:
@@ -79,10 +79,22 @@ def write_atomic(path: str, text: str, protect: list[str]) -> None:
         raise UserError(f"{path}: is a directory; expected a file path for --output")
     if not target.parent.is_dir():
         raise UserError(f"{path}: directory {str(target.parent)!r} does not exist")
+    return target
+
+
+def write_atomic(path: str, content, protect: list[str]) -> None:
+    """Write to ``path`` via a temporary file and a rename; never over an input.
+
+    content : a string, or a callable that writes to the open text stream it is given.
+    """
+    target = check_output_path(path, protect)
     tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
     try:
         with open(tmp, "w", newline="") as fh:
-            fh.write(text)
+            if callable(content):
+                content(fh)
+            else:
+                fh.write(content)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)
@@ -198,7 +210,7 @@ def info(config):
 @click.option(
     "--engine",
     type=click.Choice(["fast", "dense"]),
-    default="dense",
+    default="fast",
     show_default=True,
     help="fast: linear-time tree sweeps; dense: 78×78 reference solves.",
 )
@@ -219,6 +231,12 @@ def info(config):
     help="Zero-phase low-pass of every channel first: 'auto', 'none' or a cut-off in Hz.",
 )
 @click.option("--filter-order", type=int, default=4, show_default=True)
+@click.option(
+    "--chunk-rows",
+    type=click.IntRange(min=1),
+    help="With --times all on a wide CSV: stream the file in chunks of this many rows "
+    "(bounded memory). Files over 64 MiB stream automatically.",
+)
 def solve(
     config,
     data,
@@ -235,12 +253,13 @@ def solve(
     noise_model,
     filter_,
     filter_order,
+    chunk_rows,
 ):
     """Identify masses, inertias and constraint multipliers from measured DATA."""
     import json
 
     from . import report
-    from .solve import run_solve
+    from .solve import run_solve, solve_stream
 
     if time_ and times:
         raise UserError("--time and --times are exclusive; give one of them")
@@ -259,31 +278,51 @@ def solve(
             raise UserError(
                 f"{expect}: no 'parameters' list; expected a `solve --format json` result"
             )
-    samples = _load_data(data, robot)
-    result = _run(
-        run_solve,
-        robot,
-        samples,
-        times=list(time_) or None,
-        times_spec=times,
-        method=method,
-        form=form,
-        engine=engine,
-        noise_model=noise_model,
-        filter_hz=_filter_option(filter_),
-        filter_order=filter_order,
-    )
-    out = result.to_dict()
-    text = report.render(
-        out, fmt, console=None if (output and output != "-") else _stdout_console()
-    )
-    if text is not None:
-        if output and output != "-":
-            write_atomic(output, text, [config, data, expect])
+    protect = [config, data, expect]
+    to_file = bool(output) and output != "-"
+    if to_file:
+        check_output_path(output, protect)
+    filter_hz = _filter_option(filter_)
+    plain = noise_model == "none" and filter_hz is None and not time_
+    if plain and _wants_stream(data, times, chunk_rows):
+        result = _run(
+            solve_stream,
+            robot,
+            data,
+            method=method,
+            form=form,
+            chunk_rows=chunk_rows or STREAM_CHUNK_ROWS,
+            progress=_progress_callback(),
+        )
+    else:
+        samples = _load_data(data, robot)
+        result = _run(
+            run_solve,
+            robot,
+            samples,
+            times=list(time_) or None,
+            times_spec=times,
+            method=method,
+            form=form,
+            engine=engine,
+            noise_model=noise_model,
+            filter_hz=filter_hz,
+            filter_order=filter_order,
+        )
+    if fmt == "json":
+        if to_file:
+            write_atomic(output, result.write_json, protect)
         else:
-            click.echo(text, nl=False)
-    elif output and output != "-":
-        write_atomic(output, report.render(out, fmt), [config, data, expect])
+            result.write_json(sys.stdout)
+    else:
+        out = result.to_dict(sample_limit=report.MAX_LAMBDA_TABLES)
+        if to_file:
+            write_atomic(output, report.render(out, fmt), protect)
+        else:
+            text = report.render(out, fmt, console=_stdout_console())
+            if text is not None:
+                click.echo(text, nl=False)
+    out = {"parameters": [e.record() for e in result.identification.estimates]}
     if reference is not None:
         diffs = report.compare_expected(out, reference, rtol, atol)
         if diffs:
@@ -298,6 +337,51 @@ def solve(
         click.echo(
             f"--expect {expect}: all {len(reference['parameters'])} parameters match", err=True
         )
+
+
+#: rows per chunk when streaming long records
+STREAM_CHUNK_ROWS = 50_000
+
+
+def _wants_stream(data: str, times: str | None, chunk_rows: int | None) -> bool:
+    """Stream (two passes, bounded memory) for ``--times all`` on a large wide CSV."""
+    from .solve import STREAM_BYTES
+
+    if times is None or times.strip().lower() != "all" or data == "-":
+        return False
+    try:
+        from .io.detect import sniff_format
+
+        if sniff_format(data) != "wide_csv":
+            return False
+    except ValueError:
+        return False  # the normal path reports the error
+    return chunk_rows is not None or Path(data).stat().st_size > STREAM_BYTES
+
+
+def _progress_callback():
+    """A rich progress display on stderr when it is a terminal; None (quiet) otherwise."""
+    if not sys.stderr.isatty():
+        return None
+    from rich.console import Console
+    from rich.progress import Progress
+
+    prog = Progress(console=Console(stderr=True), transient=True)
+    prog.start()
+    tasks = {}
+    state = {"total": None}
+
+    def update(phase: int, rows: int):
+        if phase not in tasks:
+            label = "pass 1/2: statistics" if phase == 1 else "pass 2/2: λ and checks"
+            tasks[phase] = prog.add_task(label, total=state["total"])
+        prog.update(tasks[phase], completed=rows)
+        if phase == 1:
+            state["total"] = rows
+        elif state["total"] is not None and rows >= state["total"]:
+            prog.stop()
+
+    return update
 
 
 def _filter_option(value: str):

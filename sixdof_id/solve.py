@@ -8,6 +8,7 @@ computes λ and the hinge constraint wrenches at every chosen sample, runs the c
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -86,39 +87,46 @@ class SolveResult:
         }
         return d
 
-    def to_dict(self) -> dict:
-        """The JSON object of INTERFACES ("Results")."""
+    def _records(self, i0: int, i1: int):
+        """The multiplier and wrench records of samples i0..i1 (INTERFACES key order)."""
         names = [b.name for b in self.robot.bodies]
         hinges = [j.name for j in self.robot.joints]
         child = [j.child_index for j in self.robot.joints]
-        mult = []
-        wr = []
-        lam = self.lam.reshape(len(self.times), -1, 6)
-        for i, t in enumerate(self.times):
-            ft = float(t)
-            for j in range(lam.shape[1]):
-                for k in range(6):
-                    mult.append(
-                        {
-                            "time": ft,
-                            "body": names[child[j]],
-                            "index": k + 1,
-                            "value": _finite(lam[i, j, k]),
-                        }
-                    )
-                F, M = self.force[i, j], self.moment[i, j]
+        nh = len(hinges)
+        lam = self.lam[i0:i1].reshape(i1 - i0, nh, 6).tolist()
+        F = self.force[i0:i1].tolist()
+        M = self.moment[i0:i1].tolist()
+        mult, wr = [], []
+        for i, t in enumerate(self.times[i0:i1].tolist()):
+            for j in range(nh):
+                body = names[child[j]]
+                mult += [
+                    {"time": t, "body": body, "index": k + 1, "value": _clean(v)}
+                    for k, v in enumerate(lam[i][j])
+                ]
+                f, m = F[i][j], M[i][j]
                 wr.append(
                     {
-                        "time": ft,
+                        "time": t,
                         "hinge": hinges[j],
-                        "FX": _finite(F[0]),
-                        "FY": _finite(F[1]),
-                        "FZ": _finite(F[2]),
-                        "MX": _finite(M[0]),
-                        "MY": _finite(M[1]),
-                        "MZ": _finite(M[2]),
+                        "FX": _clean(f[0]),
+                        "FY": _clean(f[1]),
+                        "FZ": _clean(f[2]),
+                        "MX": _clean(m[0]),
+                        "MY": _clean(m[1]),
+                        "MZ": _clean(m[2]),
                     }
                 )
+        return mult, wr
+
+    def to_dict(self, sample_limit: int | None = None) -> dict:
+        """The JSON object of INTERFACES ("Results").
+
+        sample_limit : keep the per-sample records (multipliers, constraint wrenches) of the
+        first ``sample_limit`` samples only — for the table renderings of long records.
+        """
+        n = len(self.times)
+        mult, wr = self._records(0, n if sample_limit is None else min(n, sample_limit))
         return {
             "sample_times": [float(t) for t in self.times],
             "parameters": [e.record() for e in self.identification.estimates],
@@ -126,6 +134,36 @@ class SolveResult:
             "constraint_wrenches": wr,
             "diagnostics": self.diagnostics(),
         }
+
+    def write_json(self, fh, block: int = 2000) -> None:
+        """Write :meth:`to_dict` as JSON to the text stream ``fh``, block by block.
+
+        The same object as ``json.dump(self.to_dict(), fh)``, but memory does not grow with
+        the number of samples: one record per line, ``block`` samples at a time.
+        """
+        import json
+
+        n = len(self.times)
+        fh.write('{\n"sample_times": ')
+        fh.write(json.dumps([float(t) for t in self.times]))
+        fh.write(',\n"parameters": ')
+        fh.write(json.dumps([e.record() for e in self.identification.estimates], indent=1))
+        for key, pick in (("multipliers", 0), ("constraint_wrenches", 1)):
+            fh.write(f',\n"{key}": [')
+            first = True
+            for i0 in range(0, n, block):
+                recs = self._records(i0, min(n, i0 + block))[pick]
+                if recs:
+                    fh.write(("\n" if first else ",\n") + ",\n".join(map(json.dumps, recs)))
+                    first = False
+            fh.write("\n]")
+        fh.write(',\n"diagnostics": ')
+        fh.write(json.dumps(self.diagnostics(), indent=1, allow_nan=False))
+        fh.write("\n}\n")
+
+
+def _clean(v: float) -> float | None:
+    return v if math.isfinite(v) else None
 
 
 def _finite(v) -> float | None:
@@ -189,23 +227,31 @@ def solve(
     n = samples.n_samples
     if method is None:
         method = "paper" if n == 1 else "lsq"
-    state = state_from_samples(samples)
-    if identification is None:
-        reg = regressors(robot, state, samples.force, samples.moment)
-        ident = identify(robot, reg, method, structural_analysis(robot), weights, dof_factor)
-    else:
-        ident = identification
-    data_tol = DATA_RESIDUAL_RTOL if check_rtol is None else check_rtol
-    mult_tol = MULTIPLIER_RESIDUAL_RTOL if check_rtol is None else check_rtol
-    masses, inertias, subs = model_parameters(robot, ident)
-
     if engine == "fast":
         from . import fast
 
+        # same values, component-major memory: the per-sample kernels run several× faster
+        state = fast.state_from_samples(samples)
+        build_regressors = fast.regressors
+    else:
+        state = state_from_samples(samples)
+        build_regressors = regressors
+    if identification is None:
+        reg = build_regressors(robot, state, samples.force, samples.moment)
+        ident = identify(robot, reg, method, structural_analysis(robot), weights, dof_factor)
+    else:
+        ident = identification
+    masses, inertias, subs = model_parameters(robot, ident)
+
+    wrenches = None
+    if engine == "fast":
         res = fast.multipliers_and_closing(robot, state, samples.moment, masses, inertias, form)
         lam, mres, ranks, qerr = res.lam, res.residual, res.phi_q_rank, res.closing_error
         dc_abs, dc_rel = res.data_residual, res.data_residual_rel
         deficient = res.deficient_rows
+        wrenches = res.force, res.moment
+    elif engine != "dense":
+        raise ValueError(f"unknown engine {engine!r}; expected 'fast' or 'dense'")
     else:
         from .constraints import constraint_jacobian
 
@@ -221,6 +267,54 @@ def solve(
                 robot, state, samples.moment, masses, inertias, form
             )
 
+    return _assemble(
+        robot,
+        samples.time,
+        samples.interpolated,
+        ident,
+        form,
+        lam,
+        mres,
+        ranks,
+        deficient,
+        dc_abs,
+        dc_rel,
+        qerr,
+        wrenches,
+        subs,
+        samples.source,
+        list(samples.notes),
+        check_rtol,
+        extra_notes,
+        state=state,
+    )
+
+
+def _assemble(
+    robot,
+    time,
+    interpolated,
+    ident,
+    form,
+    lam,
+    mres,
+    ranks,
+    deficient,
+    dc_abs,
+    dc_rel,
+    qerr,
+    wrenches,
+    subs,
+    source,
+    notes,
+    check_rtol,
+    extra_notes=(),
+    state=None,
+) -> SolveResult:
+    """Judge validity, write the notes and build the :class:`SolveResult` (both paths)."""
+    n = len(time)
+    data_tol = DATA_RESIDUAL_RTOL if check_rtol is None else check_rtol
+    mult_tol = MULTIPLIER_RESIDUAL_RTOL if check_rtol is None else check_rtol
     full = 6 * len(robot.joints)
     if check_rtol is None:  # exact data: λ must balance the dynamics at every sample
         valid = (ranks == full) & (mres <= mult_tol)
@@ -232,7 +326,7 @@ def solve(
                 f"the multiplier residual exceeds the noise tolerance {mult_tol:.3g} at {over} "
                 f"of {n} samples (median {np.median(mres):.3g}, max {np.max(mres):.3g})"
             ]
-    notes = list(samples.notes) + [n for n in extra_notes if n not in samples.notes]
+    notes = list(notes) + [x for x in extra_notes if x not in notes]
     if not np.all(ranks == full):
         notes.append(
             f"Φ_q is rank-deficient (rank {int(ranks.min())} < {full}) with the {form!r} "
@@ -245,23 +339,26 @@ def solve(
             "the constraint forces cannot balance the dynamics at some samples (multiplier "
             f"residual up to {np.nanmax(mres):.3g}); λ there are not reported"
         )
-    lam = np.where(valid[:, None], lam, np.nan)
-    force, moment = constraint_wrenches(robot, state.A, np.nan_to_num(lam), form)
-    force[~valid] = np.nan
-    moment[~valid] = np.nan
+    if wrenches is None:
+        wrenches = constraint_wrenches(robot, state.A, lam, form)
+    force, moment = (np.array(w, dtype=float, copy=True) for w in wrenches)
+    if not valid.all():
+        lam = np.where(valid[:, None], lam, np.nan)
+        force[~valid] = np.nan
+        moment[~valid] = np.nan
     if np.any(dc_rel > data_tol):
         notes.append(
             f"the data do not fit the model: ‖Φ_q·q̈ − ζ‖ reaches {dc_rel.max():.3g} relative "
             f"(tolerance {data_tol:g}); check lengths, units, frames and the column "
             "mapping (run `sixdof-id check`)"
         )
-    if samples.interpolated.any():
-        k = int(samples.interpolated.sum())
+    if np.any(interpolated):
+        k = int(np.sum(interpolated))
         notes.append(f"{k} of {n} sample time(s) fall between samples and were interpolated")
     return SolveResult(
         robot=robot,
-        times=np.asarray(samples.time, float),
-        interpolated=np.asarray(samples.interpolated, bool),
+        times=np.asarray(time, float),
+        interpolated=np.asarray(interpolated, bool),
         identification=ident,
         form=form,
         lam=lam,
@@ -275,7 +372,7 @@ def solve(
         data_residual_rel=dc_rel,
         closing_error=qerr,
         closing_substitutes=subs,
-        source=samples.source,
+        source=source,
         notes=notes,
         data_rtol=data_tol,
     )
@@ -354,4 +451,99 @@ def run_solve(
         identification=rob.identification,
         check_rtol=noise.check_tolerance(rob.noise, rob.samples),
         extra_notes=notes,
+    )
+
+
+#: files larger than this are identified by streaming (two passes over chunks)
+STREAM_BYTES = 64 * 2**20
+
+
+def solve_stream(
+    robot,
+    path,
+    *,
+    method: str | None = None,
+    form: str = "dot",
+    chunk_rows: int = 50_000,
+    progress=None,
+) -> SolveResult:
+    """``solve --times all`` on a wide CSV in bounded memory (issue 5, streaming).
+
+    Pass 1 streams the file in chunks of ``chunk_rows`` and accumulates the normal
+    equations of every regression (sufficient statistics: ``identify.normal_statistics``),
+    so the estimates equal the in-memory ones up to summation order (≤ 1e-10 relative).
+    Pass 2 streams it again for λ, the hinge wrenches and the checks at every sample with
+    the identified parameters (``fast.multipliers_and_closing``).  Memory holds one chunk
+    plus the per-sample outputs, not the record.  ``progress(phase, rows_done)`` is
+    called after each chunk (phase 1 or 2).
+    """
+    from . import fast
+    from .identify import add_statistics, identify_from_statistics, normal_statistics
+    from .io.wide_csv import data_options, iter_wide_csv
+
+    opts = data_options(robot)
+    structural = structural_analysis(robot)
+    stats = None
+    times = []
+    notes: list[str] = []
+    done = 0
+    for chunk in iter_wide_csv(path, robot, chunksize=chunk_rows, **opts):
+        state = fast.state_from_samples(chunk)
+        reg = fast.regressors(robot, state, chunk.force, chunk.moment)
+        stats = add_statistics(stats, normal_statistics(reg))
+        times.append(np.asarray(chunk.time, float))
+        notes += [x for x in chunk.notes if x not in notes]
+        done += chunk.n_samples
+        if progress:
+            progress(1, done)
+    time = np.concatenate(times)
+    n = len(time)
+    if method is None:
+        method = "paper" if n == 1 else "lsq"
+    ident = identify_from_statistics(robot, stats, method, structural)
+    masses, inertias, subs = model_parameters(robot, ident)
+
+    nh = len(robot.joints)
+    lam = np.empty((n, 6 * nh))
+    force = np.empty((n, nh, 3))
+    moment = np.empty((n, nh, 3))
+    mres, dc_abs, dc_rel, qerr = (np.empty(n) for _ in range(4))
+    ranks = np.empty(n, dtype=int)
+    deficient: list[str] = []
+    i0 = 0
+    for chunk in iter_wide_csv(path, robot, chunksize=chunk_rows, **opts):
+        i1 = i0 + chunk.n_samples
+        state = fast.state_from_samples(chunk)
+        res = fast.multipliers_and_closing(robot, state, chunk.moment, masses, inertias, form)
+        lam[i0:i1] = res.lam
+        force[i0:i1] = res.force
+        moment[i0:i1] = res.moment
+        mres[i0:i1] = res.residual
+        dc_abs[i0:i1] = res.data_residual
+        dc_rel[i0:i1] = res.data_residual_rel
+        qerr[i0:i1] = res.closing_error
+        ranks[i0:i1] = res.phi_q_rank
+        deficient += [r for r in res.deficient_rows if r not in deficient]
+        i0 = i1
+        if progress:
+            progress(2, i1)
+    notes.append(f"streamed in chunks of {chunk_rows} rows (two passes)")
+    return _assemble(
+        robot,
+        time,
+        np.zeros(n, bool),
+        ident,
+        form,
+        lam,
+        mres,
+        ranks,
+        deficient,
+        dc_abs,
+        dc_rel,
+        qerr,
+        (force, moment),
+        subs,
+        str(path),
+        notes,
+        None,
     )
