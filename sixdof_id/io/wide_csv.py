@@ -526,6 +526,25 @@ def _check_header(label: str, header_raw: list[str], layout: _Layout, bodies) ->
 # ---------------------------------------------------------------------------------------
 # parsing engines: batches of float columns, every cell numeric and present
 # ---------------------------------------------------------------------------------------
+def _column_array(col) -> np.ndarray:
+    """A pyarrow ChunkedArray of doubles as one float64 numpy array, chunk by chunk.
+
+    ``np.asarray(col)`` and pyarrow's ``to_numpy()`` import pandas, which costs 0.2 s of
+    start-up for every CLI call, so the data buffer is read directly (the caller has
+    already rejected nulls; numeric columns that are not double are cast first).
+    """
+    import pyarrow as pa
+
+    if col.type != pa.float64():
+        col = col.cast(pa.float64())
+    chunks = col.chunks if hasattr(col, "chunks") else [col]
+    parts = [
+        np.frombuffer(c.buffers()[1], dtype=np.float64, count=len(c), offset=8 * c.offset)
+        for c in chunks
+    ]
+    return np.concatenate(parts) if parts else np.empty(0)  # a fresh, writable array
+
+
 def _first_bad_cells(series_list, names) -> tuple[int, str, str] | None:
     """(row index, column, message) of the first empty or non-numeric cell, row-major.
 
@@ -623,7 +642,7 @@ class _WideReader:
                             f"{self.label}: data row {offset + i + 1}, column {name!r}: empty "
                             "cell; expected a number"
                         )
-                yield [np.asarray(col, dtype=float) for col in cols]
+                yield [_column_array(col) for col in cols]
                 offset += part.num_rows
         except pa.ArrowInvalid as exc:
             if ragged:
