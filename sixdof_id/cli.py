@@ -292,6 +292,7 @@ def solve(
             method=method,
             form=form,
             chunk_rows=chunk_rows or STREAM_CHUNK_ROWS,
+            keep_samples=None if fmt == "json" else report.MAX_LAMBDA_TABLES,
             progress=_progress_callback(),
         )
     else:

@@ -82,6 +82,7 @@ single samples.  Cost per sample and hinge, in element-wise operations: ≈ 120 
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,6 +98,58 @@ CHUNK = 4096
 #: relative singular value of a hinge's [w1 w2] below which its rotation rows are dependent
 #: (``constraints.rank_report`` uses the same tolerance on the whole of Φ_q)
 RANK_RTOL = 1e-10
+
+#: from this many samples on, :func:`multipliers_and_closing` (``dot`` form) and
+#: :func:`regressors` run the compiled kernels of :mod:`sixdof_id.jit` when numba is
+#: importable; smaller solves never pay numba's import (≈0.3 s) or a first compile
+JIT_MIN_SAMPLES = 20_000
+#: environment variable that overrides the rule: ``0`` never, ``1`` always (when numba is
+#: importable), ``auto`` (or unset) from :data:`JIT_MIN_SAMPLES` samples on
+JIT_ENV = "SIXDOF_ID_JIT"
+_JIT_MODES = {"0": False, "off": False, "false": False, "no": False,
+              "1": True, "on": True, "true": True, "yes": True, "auto": None, "": None}  # fmt: skip
+_jit_error: ImportError | None = None
+
+
+def jit_module(n: int, jit: bool | None = None):
+    """The :mod:`sixdof_id.jit` module if a call on ``n`` samples should use it, else None.
+
+    jit : True (use it; ImportError without numba), False (never), or None: the
+    :data:`JIT_ENV` environment variable decides — ``0`` never, ``1`` whenever numba is
+    importable, ``auto``/unset from :data:`JIT_MIN_SAMPLES` samples on.
+    """
+    global _jit_error
+    if jit is None:
+        raw = os.environ.get(JIT_ENV, "auto")
+        mode = _JIT_MODES.get(raw.strip().lower(), "invalid")
+        if mode == "invalid":
+            raise ValueError(f"{JIT_ENV}={raw!r}: expected 0, 1 or auto")
+        if mode is False or (mode is None and n < JIT_MIN_SAMPLES):
+            return None
+    elif not jit:
+        return None
+    if _jit_error is None:
+        try:
+            from . import jit as module
+
+            return module
+        except ImportError as exc:  # numba missing or unusable: the numpy paths
+            _jit_error = exc
+    if jit:
+        raise ImportError(f"the compiled kernels need numba ({_jit_error})") from _jit_error
+    return None
+
+
+def _raw_state(state):
+    """(Λ, world ω, world ω̇) of a state: the measured arrays of a :class:`LazyBodyState`,
+    else ω = A·ω(i) and ω̇ = A·ω̇(i) from the state's body components."""
+    d = getattr(state, "__dict__", {})
+    ow, od = d.get("omega_w"), d.get("omegadot_w")
+    if ow is None:
+        ow = np.einsum("nbij,nbj->nbi", state.A, state.omega_b)
+    if od is None:
+        od = np.einsum("nbij,nbj->nbi", state.A, state.omegadot_b)
+    return state.L, ow, od
 
 
 # ---------------------------------------------------------------------------------------
@@ -246,42 +299,62 @@ def _mat(blk, b) -> list:
 # identify.regressors, in component-major memory)
 # ---------------------------------------------------------------------------------------
 class LazyBodyState(BodyState):
-    """A :class:`~sixdof_id.state.BodyState` that computes Λ̇ and Λ̈ on first use.
+    """A :class:`~sixdof_id.state.BodyState` that computes what it derives on first use.
 
-    A, ω(i), ω̇(i) are in component-major memory; L and acc are the caller's arrays.
-    ``omega_w``, ``omegadot_w`` keep the measured world-frame ω and ω̇ (n, nb, 3), which the
-    sweeps use directly.  Λ̇ = ½Gᵀω(i) and Λ̈ = ½Gᵀω̇(i) − ¼|ω|²Λ (SPEC §2) are computed the
-    first time they are read (the fast solve never reads them).  Otherwise a BodyState.
+    L and acc are the caller's arrays.  ``omega_w``, ``omegadot_w`` keep the measured
+    world-frame ω and ω̇ (n, nb, 3), which the sweeps and the compiled kernels
+    (:mod:`sixdof_id.jit`) use directly.  A(Λ) (Eq. 24), ω(i) = Aᵀω and ω̇(i) = Aᵀω̇ are
+    computed together the first time one of them is read, and Λ̇ = ½Gᵀω(i),
+    Λ̈ = ½Gᵀω̇(i) − ¼|ω|²Λ (SPEC §2) the first time one of those is read; all five in
+    component-major memory.  The compiled fast solve reads none of them.  Otherwise a
+    BodyState.
     """
 
     def __init__(
-        self, L, A, omega_b, omegadot_b, Ldot=None, Lddot=None, acc=None, *,
+        self, L, A=None, omega_b=None, omegadot_b=None, Ldot=None, Lddot=None, acc=None, *,
         omega_w=None, omegadot_w=None, chunk=None,
     ):  # fmt: skip
-        self.L, self.A, self.omega_b, self.omegadot_b, self.acc = L, A, omega_b, omegadot_b, acc
+        self.L, self.acc = L, acc
         self.omega_w, self.omegadot_w, self._chunk = omega_w, omegadot_w, chunk
-        if Ldot is not None:
-            self.Ldot = Ldot
-        if Lddot is not None:
-            self.Lddot = Lddot
+        for name, value in (
+            ("A", A), ("omega_b", omega_b), ("omegadot_b", omegadot_b),
+            ("Ldot", Ldot), ("Lddot", Lddot),
+        ):  # fmt: skip
+            if value is not None:
+                setattr(self, name, value)
 
     def __getattr__(self, name):
-        if name in ("Ldot", "Lddot"):
-            self.Ldot, self.Lddot = _rates(self.L, self.omega_b, self.omegadot_b, self._chunk)
-            return self.__dict__[name]
+        d = self.__dict__
+        if name in ("A", "omega_b", "omegadot_b") and "omega_w" in d:
+            d["A"], d["omega_b"], d["omegadot_b"] = _kinematics(
+                d["L"], d["omega_w"], d["omegadot_w"], d.get("_chunk")
+            )
+            return d[name]
+        if name in ("Ldot", "Lddot") and "L" in d:
+            d["Ldot"], d["Lddot"] = _rates(d["L"], self.omega_b, self.omegadot_b, d.get("_chunk"))
+            return d[name]
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
 
 def body_state(L, omega, omegadot, acc, *, chunk: int | None = None) -> LazyBodyState:
-    """:func:`sixdof_id.state.body_state`, blockwise, with lazy Λ̇ and Λ̈ (SPEC §2).
+    """:func:`sixdof_id.state.body_state`, blockwise and lazy (SPEC §2).
 
     L : (n, nb, 4) unit quaternions; omega, omegadot : (n, nb, 3) rad/s, rad/s², world;
     acc : (n, nb, 3) m/s², world.  Returns a :class:`LazyBodyState` with the same values
-    (to rounding) as the reference: A(Λ) of Eq. (24), ω(i) = Aᵀω, ω̇(i) = Aᵀω̇.
+    (to rounding) as the reference: A(Λ) of Eq. (24), ω(i) = Aᵀω, ω̇(i) = Aᵀω̇, Λ̇, Λ̈,
+    each computed when first read.
     """
-    L = np.asarray(L, dtype=float)
-    omega = np.asarray(omega, dtype=float)
-    omegadot = np.asarray(omegadot, dtype=float)
+    return LazyBodyState(
+        np.asarray(L, dtype=float),
+        acc=np.asarray(acc, dtype=float),
+        omega_w=np.asarray(omega, dtype=float),
+        omegadot_w=np.asarray(omegadot, dtype=float),
+        chunk=chunk,
+    )
+
+
+def _kinematics(L, omega, omegadot, chunk):
+    """(A, ω(i), ω̇(i)): (n, nb, 3, 3), (n, nb, 3), (n, nb, 3), component-major."""
     n, nb = L.shape[:2]
     A = component_major_empty(n, nb, 3, 3)
     wb = component_major_empty(n, nb, 3)
@@ -310,8 +383,7 @@ def body_state(L, omega, omegadot, acc, *, chunk: int | None = None) -> LazyBody
                 v0, v1, v2 = src[b, 0], src[b, 1], src[b, 2]
                 for k in range(3):
                     np.add(Ai[0, k] * v0 + Ai[1, k] * v1, Ai[2, k] * v2, out=o[b, k, i0:i1])
-    acc = np.asarray(acc, dtype=float)
-    return LazyBodyState(L, A, wb, db, acc=acc, omega_w=omega, omegadot_w=omegadot, chunk=chunk)
+    return A, wb, db
 
 
 def _rates(L, omega_b, omegadot_b, chunk):
@@ -364,15 +436,24 @@ class RegressorArrays:
     t: np.ndarray
 
 
-def regressors(robot, state, force, moment, *, chunk: int | None = None) -> RegressorArrays:
+def regressors(
+    robot, state, force, moment, *, chunk: int | None = None, jit: bool | None = None
+) -> RegressorArrays:
     """:func:`sixdof_id.identify.regressors`, blockwise and in component-major memory (SPEC §6).
 
     state : a BodyState (uses A, ω(i), ω̇(i), a).  force, moment : (n, nb, 3) measured
     F_j, M_j on B_j (world, M_j about O_j).  Per body B_i, with k over its children:
     x = a_i − g, y = F_i − Σ F_k, t = A_iᵀ[M_i + c_ii × F_i − Σ (M_k + c_ik × F_k)] and
-    W(ω(i), ω̇(i)) of SPEC §6.
+    W(ω(i), ω̇(i)) of SPEC §6.  jit : see :func:`jit_module` (the compiled kernel computes
+    A and ω(i), ω̇(i) from Λ and the world ω, ω̇ itself; ``chunk`` does not apply to it).
     """
     n, nb = state.acc.shape[:2]
+    jm = jit_module(n, jit)
+    if jm is not None:
+        L, ow, od = _raw_state(state)
+        geo = jm.geometry(robot, np.zeros(nb), np.zeros((nb, 3)))
+        arrays = jm.regressors(geo, L, ow, od, state.acc, force, moment)
+        return RegressorArrays(*(np.moveaxis(a, -1, 0) for a in arrays))
     g = _const(robot.gravity)
     kids = [robot.children(b) for b in range(nb)]
     x = component_major_empty(n, nb, 3)
@@ -535,6 +616,7 @@ def multipliers_and_closing(
     *,
     want_qddot: bool = False,
     chunk: int | None = None,
+    jit: bool | None = None,
 ) -> FastResult:
     """λ by the backward sweep, the closing check, the data check and rank Φ_q (SPEC §5–6).
 
@@ -544,26 +626,42 @@ def multipliers_and_closing(
     masses : (nb,) kg; inertias : (nb, 3) kg·m² (finite: substitute unidentifiable ones
     first, ``solve.model_parameters``).  form : 'dot' (linear-time paths) or 'paper' (the
     dense reference paths: Φ_q is rank-deficient on this robot by design, SPEC §4).
-    want_qddot : also return q̈_fwd (n, 7·nb).  chunk : samples per block (:data:`CHUNK`).
+    want_qddot : also return q̈_fwd (n, 7·nb).  chunk : samples per block of the numpy
+    path (:data:`CHUNK`).  jit : the compiled kernel :func:`sixdof_id.jit.dot_form` (same
+    algorithm, same results to rounding) — True, False or None (:func:`jit_module`:
+    by default from :data:`JIT_MIN_SAMPLES` samples on, when numba is importable).
     """
     if form not in FORMS:
         raise ValueError(f"unknown constraint form {form!r}; expected one of {', '.join(FORMS)}")
     if form == "paper":
         return _dense_result(robot, state, moment, masses, inertias, form, want_qddot)
-    plan = _Plan(robot, masses, inertias)
-    n = state.A.shape[0]
-    nb, nh = plan.nb, plan.nh
-    out = _Out(n, nb, nh, want_qddot)
+    n = state.L.shape[0]
+    nh = len(robot.joints)
     gnorm = float(np.linalg.norm(robot.gravity)) or 1.0  # as multipliers.closing_scale
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for i0, i1 in _blocks(n, chunk):
-            if i1 > i0:
-                _dot_block(plan, state, moment, i0, i1, out, gnorm)
-    rank = ROWS_PER_HINGE * nh - out.rank_def
-    lam = out.lam.T
+    jm = jit_module(n, jit)
+    if jm is not None:
+        L, ow, od = _raw_state(state)
+        o = jm.dot_form(
+            jm.geometry(robot, masses, inertias), L, ow, od, state.acc, moment,
+            rank_rtol=RANK_RTOL, gnorm=gnorm, want_qddot=want_qddot,
+        )  # fmt: skip
+        lam, mom, qdd = o["lam"], o["moment"], o["qdd"]
+        res, smin, rank_def = o["res"], o["smin"], o["rank_def"]
+        close, dres, drel = o["close"], o["dres"], o["drel"]
+    else:
+        plan = _Plan(robot, masses, inertias)
+        out = _Out(n, plan.nb, nh, want_qddot)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for i0, i1 in _blocks(n, chunk):
+                if i1 > i0:
+                    _dot_block(plan, state, moment, i0, i1, out, gnorm)
+        lam = out.lam.T
+        mom = np.moveaxis(out.moment, -1, 0)
+        qdd = None if out.qdd is None else out.qdd.T
+        res, smin, rank_def = out.res, out.smin, out.rank_def
+        close, dres, drel = out.close, out.dres, out.drel
+    rank = ROWS_PER_HINGE * nh - rank_def
     force = lam.reshape(n, nh, ROWS_PER_HINGE)[:, :, 0:3]
-    mom = np.moveaxis(out.moment, -1, 0)
-    qdd = None if out.qdd is None else out.qdd.T
     dense = np.zeros(n, dtype=bool)
     deficient: list[str] = []
     bad = np.flatnonzero(rank < ROWS_PER_HINGE * nh)
@@ -577,11 +675,11 @@ def multipliers_and_closing(
         force = lam.reshape(n, nh, ROWS_PER_HINGE)[:, :, 0:3]
         mom = np.array(mom)
         mom[bad] = ref.moment
-        out.res[bad] = ref.residual
+        res[bad] = ref.residual
         rank[bad] = ref.phi_q_rank
-        out.close[bad] = np.nan
-        out.dres[bad] = ref.data_residual
-        out.drel[bad] = ref.data_residual_rel
+        close[bad] = np.nan
+        dres[bad] = ref.data_residual
+        drel[bad] = ref.data_residual_rel
         if qdd is not None:
             qdd = np.array(qdd)
             qdd[bad] = np.nan
@@ -589,13 +687,13 @@ def multipliers_and_closing(
         deficient = ref.deficient_rows
     return FastResult(
         lam=lam,
-        residual=out.res,
+        residual=res,
         phi_q_rank=rank,
-        singular_min=out.smin,
+        singular_min=smin,
         deficient_rows=deficient,
-        closing_error=out.close,
-        data_residual=out.dres,
-        data_residual_rel=out.drel,
+        closing_error=close,
+        data_residual=dres,
+        data_residual_rel=drel,
         force=force,
         moment=mom,
         qddot_fwd=qdd,
@@ -604,6 +702,11 @@ def multipliers_and_closing(
 
 
 def _take_state(state, index) -> BodyState:
+    d = getattr(state, "__dict__", {})
+    if isinstance(state, LazyBodyState) and "omega_w" in d and "omegadot_w" in d:
+        # from the measured arrays: the full A, ω(i), … are not built for a few samples
+        return body_state(state.L[index], d["omega_w"][index], d["omegadot_w"][index],
+                          state.acc[index])  # fmt: skip
     return BodyState(
         **{
             k: np.asarray(getattr(state, k))[index]

@@ -466,9 +466,9 @@ def _dot_samples(
                 n0 * n0 + n1 * n1 + n2 * n2
             )
             cf, ch = gs[j, 7], gs[j, 8]
-            l6 = (
-                (c0 + hv[j, 1, 0]) * F0 + (c1 + hv[j, 1, 1]) * F1 + (c2 + hv[j, 1, 2]) * F2
-            ) - (cf * l4 + ch * l5)
+            l6 = ((c0 + hv[j, 1, 0]) * F0 + (c1 + hv[j, 1, 1]) * F1 + (c2 + hv[j, 1, 2]) * F2) - (
+                cf * l4 + ch * l5
+            )
             lam[i, base + 5] = l6 - Ps[c]
             for k in range(3):
                 Fs[c, k] = 0.0
@@ -647,7 +647,8 @@ def regressors(geo, L, omega, omegadot, acc, force, moment):
     W = np.empty((nb, 3, 3, n))
     if n:
         call(
-            _regressors_kernel,
+            _regressors_parallel if PARALLEL else _regressors_serial,
+            BLOCK,
             hv, g, kid_ptr, kid,
             _c(L), _c(omega), _c(omegadot), _c(acc), _c(force), _c(moment),
             x, y, W, t,
@@ -655,17 +656,37 @@ def regressors(geo, L, omega, omegadot, acc, force, moment):
     return x, y, W, t
 
 
+@_njit(parallel=True)
+def _regressors_parallel(block, *args):
+    n = args[4].shape[0]
+    nblk = (n + block - 1) // block
+    for k in prange(nblk):
+        _regressors_samples(k * block, min(n, (k + 1) * block), *args)
+
+
 @_njit()
-def _regressors_kernel(hv, g, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM, x, y, W, t):
-    n, nb = L.shape[0], L.shape[1]
+def _regressors_serial(block, *args):
+    n = args[4].shape[0]
+    for i0 in range(0, n, block):
+        _regressors_samples(i0, min(n, i0 + block), *args)
+
+
+@_njit()
+def _regressors_samples(i0, i1, hv, g, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM, x, y, W, t):
+    """Samples i0:i1, body by body: the 18 output rows of one body are written as
+    contiguous runs (few concurrent store streams into the component-major arrays)."""
+    nb = L.shape[1]
     A = np.empty((nb, 3, 3))
-    for i in range(n):
-        for b in range(nb):
+    for b in range(nb):
+        Cb0, Cb1, Cb2 = hv[b, 1, 0], hv[b, 1, 1], hv[b, 1, 2]
+        g0, g1, g2 = g[0], g[1], g[2]
+        for i in range(i0, i1):
             _rot(L, i, b, A)
-            for k in range(3):
-                x[b, k, i] = ACC[i, b, k] - g[k]
+            x[b, 0, i] = ACC[i, b, 0] - g0
+            x[b, 1, i] = ACC[i, b, 1] - g1
+            x[b, 2, i] = ACC[i, b, 2] - g2
             F0, F1, F2 = FRC[i, b, 0], FRC[i, b, 1], FRC[i, b, 2]
-            c0, c1, c2 = _mv(A, b, hv[b, 1, 0], hv[b, 1, 1], hv[b, 1, 2])
+            c0, c1, c2 = _mv(A, b, Cb0, Cb1, Cb2)
             z0, z1, z2 = _cross(c0, c1, c2, F0, F1, F2)
             tw0, tw1, tw2 = MOM[i, b, 0] + z0, MOM[i, b, 1] + z1, MOM[i, b, 2] + z2
             y0, y1, y2 = F0, F1, F2
@@ -680,10 +701,8 @@ def _regressors_kernel(hv, g, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM, x, y, W, t
                 tw2 -= MOM[i, k, 2] + z2
             y[b, 0, i], y[b, 1, i], y[b, 2, i] = y0, y1, y2
             t[b, 0, i], t[b, 1, i], t[b, 2, i] = _mtv(A, b, tw0, tw1, tw2)
-            w0, w1, w2 = Wm[i, b, 0], Wm[i, b, 1], Wm[i, b, 2]
-            e0, e1, e2 = _mtv(A, b, w0, w1, w2)
-            d0, d1, d2 = Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2]
-            f0, f1, f2 = _mtv(A, b, d0, d1, d2)
+            e0, e1, e2 = _mtv(A, b, Wm[i, b, 0], Wm[i, b, 1], Wm[i, b, 2])
+            f0, f1, f2 = _mtv(A, b, Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2])
             W[b, 0, 0, i], W[b, 1, 1, i], W[b, 2, 2, i] = f0, f1, f2
             W[b, 0, 2, i] = e1 * e2
             W[b, 0, 1, i] = -(e1 * e2)

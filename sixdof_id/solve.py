@@ -125,7 +125,7 @@ class SolveResult:
         sample_limit : keep the per-sample records (multipliers, constraint wrenches) of the
         first ``sample_limit`` samples only — for the table renderings of long records.
         """
-        n = len(self.times)
+        n = len(self.lam)  # == len(self.times) unless a stream kept only the first samples
         mult, wr = self._records(0, n if sample_limit is None else min(n, sample_limit))
         return {
             "sample_times": [float(t) for t in self.times],
@@ -144,6 +144,8 @@ class SolveResult:
         import json
 
         n = len(self.times)
+        if len(self.lam) < n:
+            raise ValueError("this result kept λ of the first samples only; no full JSON")
         fh.write('{\n"sample_times": ')
         fh.write(json.dumps([float(t) for t in self.times]))
         fh.write(',\n"parameters": ')
@@ -341,11 +343,12 @@ def _assemble(
         )
     if wrenches is None:
         wrenches = constraint_wrenches(robot, state.A, lam, form)
-    force, moment = (np.array(w, dtype=float, copy=True) for w in wrenches)
-    if not valid.all():
-        lam = np.where(valid[:, None], lam, np.nan)
-        force[~valid] = np.nan
-        moment[~valid] = np.nan
+    force, moment = wrenches
+    kv = valid[: len(lam)]  # streaming may keep λ of the first samples only
+    if not kv.all():  # copies only here: long valid records are not duplicated in memory
+        lam = np.where(kv[:, None], lam, np.nan)
+        force = np.where(kv[:, None, None], force, np.nan)
+        moment = np.where(kv[:, None, None], moment, np.nan)
     if np.any(dc_rel > data_tol):
         notes.append(
             f"the data do not fit the model: ‖Φ_q·q̈ − ζ‖ reaches {dc_rel.max():.3g} relative "
@@ -465,6 +468,7 @@ def solve_stream(
     method: str | None = None,
     form: str = "dot",
     chunk_rows: int = 50_000,
+    keep_samples: int | None = None,
     progress=None,
 ) -> SolveResult:
     """``solve --times all`` on a wide CSV in bounded memory (issue 5, streaming).
@@ -474,8 +478,11 @@ def solve_stream(
     so the estimates equal the in-memory ones up to summation order (≤ 1e-10 relative).
     Pass 2 streams it again for λ, the hinge wrenches and the checks at every sample with
     the identified parameters (``fast.multipliers_and_closing``).  Memory holds one chunk
-    plus the per-sample outputs, not the record.  ``progress(phase, rows_done)`` is
-    called after each chunk (phase 1 or 2).
+    plus the per-sample outputs, not the record.  ``keep_samples`` = k keeps λ and the
+    hinge wrenches of the first k samples only (the table renderings show no more), so
+    memory is then one chunk plus five scalars per sample; None keeps all (JSON output,
+    about 0.6 kB per sample).  ``progress(phase, rows_done)`` is called after each chunk
+    (phase 1 or 2).
     """
     from . import fast
     from .identify import add_statistics, identify_from_statistics, normal_statistics
@@ -504,9 +511,10 @@ def solve_stream(
     masses, inertias, subs = model_parameters(robot, ident)
 
     nh = len(robot.joints)
-    lam = np.empty((n, 6 * nh))
-    force = np.empty((n, nh, 3))
-    moment = np.empty((n, nh, 3))
+    nkeep = n if keep_samples is None else min(n, keep_samples)
+    lam = np.empty((nkeep, 6 * nh))
+    force = np.empty((nkeep, nh, 3))
+    moment = np.empty((nkeep, nh, 3))
     mres, dc_abs, dc_rel, qerr = (np.empty(n) for _ in range(4))
     ranks = np.empty(n, dtype=int)
     deficient: list[str] = []
@@ -515,9 +523,11 @@ def solve_stream(
         i1 = i0 + chunk.n_samples
         state = fast.state_from_samples(chunk)
         res = fast.multipliers_and_closing(robot, state, chunk.moment, masses, inertias, form)
-        lam[i0:i1] = res.lam
-        force[i0:i1] = res.force
-        moment[i0:i1] = res.moment
+        k1 = min(i1, nkeep)
+        if k1 > i0:
+            lam[i0:k1] = res.lam[: k1 - i0]
+            force[i0:k1] = res.force[: k1 - i0]
+            moment[i0:k1] = res.moment[: k1 - i0]
         mres[i0:i1] = res.residual
         dc_abs[i0:i1] = res.data_residual
         dc_rel[i0:i1] = res.data_residual_rel

@@ -80,7 +80,7 @@ _GROUP_UNITS: dict[str, tuple[str, tuple[tuple[str, int], ...]]] = {
 #: cell texts read as NaN (then reported as not finite) rather than as non-numeric
 _NAN_SPELLINGS = ("nan", "NaN", "NAN", "-nan", "-NaN", "-NAN", "+nan", "+NaN", "+NAN")
 _COMPRESSED = {".gz": "gzip", ".bz2": "bz2", ".xz": "lzma"}
-_STREAM_BLOCK_BYTES = 16 << 20
+_STREAM_BLOCK_BYTES = 1 << 20  # pyarrow buffers ~40× a block: 1 MiB keeps streaming at ~0.1 GB
 _SUFFIX_GROUP = {s: (g, k) for g, suffixes in GROUPS.items() for k, s in enumerate(suffixes)}
 
 
