@@ -496,6 +496,33 @@ def regressors(
     return RegressorArrays(x, y, W, t)
 
 
+def normal_statistics(robot, state, force, moment, *, jit: bool | None = None) -> dict:
+    """``identify.normal_statistics(regressors(robot, state, force, moment))`` (SPEC §6).
+
+    Same arguments as :func:`regressors`; returns the sufficient statistics of every
+    per-body least-squares problem, {group: (YᵀY, Yᵀb, bᵀb, n_rows)}, for
+    ``identify.identify_from_statistics``.  With the compiled kernel (jit, see
+    :func:`jit_module`) the sums are accumulated per block of samples and no regressor
+    array is built; they equal the reference to rounding (summation order only).
+    Unweighted rows only (weighted least squares: ``identify.normal_statistics``).
+    """
+    from .identify import AXIS
+    from .identify import normal_statistics as from_regressors
+
+    n, nb = state.acc.shape[:2]
+    jm = jit_module(n, jit)
+    if jm is None:
+        return from_regressors(regressors(robot, state, force, moment, jit=False))
+    L, ow, od = _raw_state(state)
+    geo = jm.geometry(robot, np.zeros(nb), np.zeros((nb, 3)))
+    S = jm.normal_statistics(geo, L, ow, od, state.acc, force, moment)
+    xx, xy, yy = S[:, 0:3], S[:, 3:6], S[:, 6:9]
+    stats = {f"m_{AXIS[d]}": (xx[:, d, None, None], xy[:, d, None], yy[:, d], n) for d in range(3)}
+    stats["mass"] = (xx.sum(1)[:, None, None], xy.sum(1)[:, None], yy.sum(1), 3 * n)
+    stats["inertia"] = (S[:, 9:18].reshape(nb, 3, 3), S[:, 18:21], S[:, 21], 3 * n)
+    return stats
+
+
 def constraint_wrenches(robot, A, lam, form: str = "dot", *, chunk: int | None = None):
     """:func:`sixdof_id.dynamics.constraint_wrenches`, blockwise (SPEC §5).
 

@@ -34,17 +34,20 @@ threads (every sample is independent, so the results do not depend on the thread
 from __future__ import annotations
 
 import os
+import threading
 import warnings
 
 import numba
 import numpy as np
-from numba import prange
 from numba.core.errors import NumbaWarning
 
-#: run :func:`dot_form`'s sample loop on numba's threads (``prange`` over blocks)
-PARALLEL = os.environ.get("SIXDOF_ID_JIT_PARALLEL", "1").strip().lower() not in ("0", "false")
-#: samples per block of the parallel loop (each block allocates its own scratch arrays)
-BLOCK = 1024
+#: environment variable: the number of threads of the compiled sample loops (default: the
+#: CPUs this process may run on); ``1`` runs them in the calling thread
+THREADS_ENV = "SIXDOF_ID_JIT_THREADS"
+#: fewest samples per thread (smaller calls run in fewer threads)
+MIN_PER_THREAD = 8192
+#: samples per block of :func:`regressors` (its inputs stay in cache across the bodies)
+BLOCK = 512
 
 _OPTS = {"error_model": "numpy", "nogil": True}
 
@@ -64,11 +67,58 @@ def _njit(**kw):
     return deco
 
 
-def call(kernel, *args):
-    """kernel(*args) with numba's warnings (e.g. about the cache) silenced."""
+def n_threads(n: int) -> int:
+    """Threads for a call on n samples: :data:`THREADS_ENV`, else the usable CPUs, and at
+    most one per :data:`MIN_PER_THREAD` samples."""
+    raw = os.environ.get(THREADS_ENV, "").strip()
+    if raw:
+        try:
+            t = int(raw)
+        except ValueError:
+            raise ValueError(f"{THREADS_ENV}={raw!r}: expected a positive integer") from None
+    else:
+        try:
+            t = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):  # not Linux
+            t = os.cpu_count() or 1
+    return max(1, min(t, n // MIN_PER_THREAD))
+
+
+def run(kernel, n: int, *args, min_per_thread: int | None = None) -> None:
+    """kernel(i0, i1, *args) over the ranges of 0:n of :func:`n_threads` threads (at most
+    one thread per ``min_per_thread`` units, default :data:`MIN_PER_THREAD` samples).
+
+    The kernels are compiled with ``nogil=True`` and write disjoint rows of their outputs,
+    so the threads run in parallel and the results do not depend on their number.  Plain
+    Python threads, created per call: no numba threading layer, fork- and thread-safe.
+    The first call of a kernel compiles it (or loads it from the cache), in this thread,
+    with numba's warnings (e.g. that the cache cannot be written) silenced.
+    """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NumbaWarning)
-        return kernel(*args)
+        kernel(0, 0, *args)  # compile/load now, not in the workers
+    t = n_threads(n if min_per_thread is None else n * MIN_PER_THREAD // min_per_thread)
+    if t == 1:
+        kernel(0, n, *args)
+        return
+    bounds = [n * k // t for k in range(t + 1)]
+    errors: list[BaseException] = []
+
+    def work(i0, i1):
+        try:
+            kernel(i0, i1, *args)
+        except BaseException as exc:  # re-raised in the caller
+            errors.append(exc)
+
+    threads = [threading.Thread(target=work, args=(bounds[k], bounds[k + 1]), daemon=True)
+               for k in range(1, t)]  # fmt: skip
+    for th in threads:
+        th.start()
+    work(bounds[0], bounds[1])
+    for th in threads:
+        th.join()
+    if errors:
+        raise errors[0]
 
 
 # ---------------------------------------------------------------------------------------
@@ -134,8 +184,7 @@ def dot_form(geo, L, omega, omegadot, acc, moment, *, rank_rtol, gnorm, want_qdd
         float(rank_rtol), float(gnorm), bool(want_qddot),
         lam, mom, res, smin, rank_def, close, dres, drel, qdd,
     )  # fmt: skip
-    if n:
-        call(_dot_parallel if PARALLEL else _dot_serial, BLOCK, *args)
+    run(_dot_samples, n, *args)
     return {
         "lam": lam,
         "moment": mom,
@@ -192,19 +241,6 @@ def _mtv(A, b, x0, x1, x2):
 @_njit()
 def _cross(a0, a1, a2, b0, b1, b2):
     return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
-
-
-@_njit(parallel=True)
-def _dot_parallel(block, *args):
-    n = args[8].shape[0]
-    nblk = (n + block - 1) // block
-    for k in prange(nblk):
-        _dot_samples(k * block, min(n, (k + 1) * block), *args)
-
-
-@_njit()
-def _dot_serial(block, *args):
-    _dot_samples(0, args[8].shape[0], *args)
 
 
 @_njit()
@@ -645,68 +681,165 @@ def regressors(geo, L, omega, omegadot, acc, force, moment):
     y = np.empty((nb, 3, n))
     t = np.empty((nb, 3, n))
     W = np.empty((nb, 3, 3, n))
-    if n:
-        call(
-            _regressors_parallel if PARALLEL else _regressors_serial,
-            BLOCK,
-            hv, g, kid_ptr, kid,
-            _c(L), _c(omega), _c(omegadot), _c(acc), _c(force), _c(moment),
-            x, y, W, t,
-        )  # fmt: skip
+    run(
+        _regressors_samples, n,
+        hv, g, kid_ptr, kid,
+        _c(L), _c(omega), _c(omegadot), _c(acc), _c(force), _c(moment),
+        x, y, W, t,
+    )  # fmt: skip
     return x, y, W, t
-
-
-@_njit(parallel=True)
-def _regressors_parallel(block, *args):
-    n = args[4].shape[0]
-    nblk = (n + block - 1) // block
-    for k in prange(nblk):
-        _regressors_samples(k * block, min(n, (k + 1) * block), *args)
-
-
-@_njit()
-def _regressors_serial(block, *args):
-    n = args[4].shape[0]
-    for i0 in range(0, n, block):
-        _regressors_samples(i0, min(n, i0 + block), *args)
 
 
 @_njit()
 def _regressors_samples(i0, i1, hv, g, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM, x, y, W, t):
-    """Samples i0:i1, body by body: the 18 output rows of one body are written as
-    contiguous runs (few concurrent store streams into the component-major arrays)."""
+    """Samples i0:i1 of :func:`regressors`, in blocks of :data:`BLOCK` samples and body by
+    body inside a block, so that only one body's 18 output rows are written at a time (few
+    concurrent store streams into the component-major arrays) while the block's inputs stay
+    in cache."""
     nb = L.shape[1]
     A = np.empty((nb, 3, 3))
-    for b in range(nb):
-        Cb0, Cb1, Cb2 = hv[b, 1, 0], hv[b, 1, 1], hv[b, 1, 2]
-        g0, g1, g2 = g[0], g[1], g[2]
-        for i in range(i0, i1):
-            _rot(L, i, b, A)
-            x[b, 0, i] = ACC[i, b, 0] - g0
-            x[b, 1, i] = ACC[i, b, 1] - g1
-            x[b, 2, i] = ACC[i, b, 2] - g2
-            F0, F1, F2 = FRC[i, b, 0], FRC[i, b, 1], FRC[i, b, 2]
-            c0, c1, c2 = _mv(A, b, Cb0, Cb1, Cb2)
-            z0, z1, z2 = _cross(c0, c1, c2, F0, F1, F2)
-            tw0, tw1, tw2 = MOM[i, b, 0] + z0, MOM[i, b, 1] + z1, MOM[i, b, 2] + z2
-            y0, y1, y2 = F0, F1, F2
-            for q in range(kid_ptr[b], kid_ptr[b + 1]):
-                k = kid[q]
-                G0, G1, G2 = FRC[i, k, 0], FRC[i, k, 1], FRC[i, k, 2]
-                y0, y1, y2 = y0 - G0, y1 - G1, y2 - G2
-                c0, c1, c2 = _mv(A, b, hv[k, 2, 0], hv[k, 2, 1], hv[k, 2, 2])
-                z0, z1, z2 = _cross(c0, c1, c2, G0, G1, G2)
-                tw0 -= MOM[i, k, 0] + z0
-                tw1 -= MOM[i, k, 1] + z1
-                tw2 -= MOM[i, k, 2] + z2
-            y[b, 0, i], y[b, 1, i], y[b, 2, i] = y0, y1, y2
-            t[b, 0, i], t[b, 1, i], t[b, 2, i] = _mtv(A, b, tw0, tw1, tw2)
-            e0, e1, e2 = _mtv(A, b, Wm[i, b, 0], Wm[i, b, 1], Wm[i, b, 2])
-            f0, f1, f2 = _mtv(A, b, Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2])
-            W[b, 0, 0, i], W[b, 1, 1, i], W[b, 2, 2, i] = f0, f1, f2
-            W[b, 0, 2, i] = e1 * e2
-            W[b, 0, 1, i] = -(e1 * e2)
-            W[b, 1, 0, i] = e0 * e2
-            W[b, 1, 2, i] = -(e0 * e2)
-            W[b, 2, 1, i] = e0 * e1
-            W[b, 2, 0, i] = -(e0 * e1)
+    g0, g1, g2 = g[0], g[1], g[2]
+    for k0 in range(i0, i1, BLOCK):
+        for b in range(nb):
+            _regressors_body(k0, min(i1, k0 + BLOCK), b, hv, g0, g1, g2, kid_ptr, kid,
+                             L, Wm, Dm, ACC, FRC, MOM, x, y, W, t, A)  # fmt: skip
+
+
+@_njit()
+def _regressors_body(i0, i1, b, hv, g0, g1, g2, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM,
+                     x, y, W, t, A):  # fmt: skip
+    """Body b at samples i0:i1 of :func:`regressors`."""
+    Cb0, Cb1, Cb2 = hv[b, 1, 0], hv[b, 1, 1], hv[b, 1, 2]
+    for i in range(i0, i1):
+        _rot(L, i, b, A)
+        x[b, 0, i] = ACC[i, b, 0] - g0
+        x[b, 1, i] = ACC[i, b, 1] - g1
+        x[b, 2, i] = ACC[i, b, 2] - g2
+        F0, F1, F2 = FRC[i, b, 0], FRC[i, b, 1], FRC[i, b, 2]
+        c0, c1, c2 = _mv(A, b, Cb0, Cb1, Cb2)
+        z0, z1, z2 = _cross(c0, c1, c2, F0, F1, F2)
+        tw0, tw1, tw2 = MOM[i, b, 0] + z0, MOM[i, b, 1] + z1, MOM[i, b, 2] + z2
+        y0, y1, y2 = F0, F1, F2
+        for q in range(kid_ptr[b], kid_ptr[b + 1]):
+            k = kid[q]
+            G0, G1, G2 = FRC[i, k, 0], FRC[i, k, 1], FRC[i, k, 2]
+            y0, y1, y2 = y0 - G0, y1 - G1, y2 - G2
+            c0, c1, c2 = _mv(A, b, hv[k, 2, 0], hv[k, 2, 1], hv[k, 2, 2])
+            z0, z1, z2 = _cross(c0, c1, c2, G0, G1, G2)
+            tw0 -= MOM[i, k, 0] + z0
+            tw1 -= MOM[i, k, 1] + z1
+            tw2 -= MOM[i, k, 2] + z2
+        y[b, 0, i], y[b, 1, i], y[b, 2, i] = y0, y1, y2
+        t[b, 0, i], t[b, 1, i], t[b, 2, i] = _mtv(A, b, tw0, tw1, tw2)
+        e0, e1, e2 = _mtv(A, b, Wm[i, b, 0], Wm[i, b, 1], Wm[i, b, 2])
+        f0, f1, f2 = _mtv(A, b, Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2])
+        W[b, 0, 0, i], W[b, 1, 1, i], W[b, 2, 2, i] = f0, f1, f2
+        W[b, 0, 2, i] = e1 * e2
+        W[b, 0, 1, i] = -(e1 * e2)
+        W[b, 1, 0, i] = e0 * e2
+        W[b, 1, 2, i] = -(e0 * e2)
+        W[b, 2, 1, i] = e0 * e1
+        W[b, 2, 0, i] = -(e0 * e1)
+
+
+# ---------------------------------------------------------------------------------------
+# normal statistics of the identification, without the regressor arrays
+# ---------------------------------------------------------------------------------------
+#: samples per partial sum of :func:`normal_statistics` (fixed, so that the sums do not
+#: depend on the number of threads)
+STATS_BLOCK = 4096
+#: per body: x·x, x·y, y·y per direction (9), WᵀW (9, row-major), Wᵀt (3), tᵀt (1)
+N_STATS = 22
+
+
+def normal_statistics(geo, L, omega, omegadot, acc, force, moment):
+    """Σ over samples of the per-body products of the regressors of :func:`regressors`.
+
+    Returns (nb, :data:`N_STATS`): for each body Σ x_d², Σ x_d·y_d, Σ y_d² (d = 1..3), ΣWᵀW
+    (3×3, row-major), ΣWᵀt (3) and Σ|t|², summed per block of :data:`STATS_BLOCK` samples
+    in the kernel and over the blocks, in order, here.  Same inputs as :func:`regressors`.
+    """
+    parent, hv, hs, m, J, g, kid_ptr, kid = geo
+    n, nb = L.shape[:2]
+    nblk = (n + STATS_BLOCK - 1) // STATS_BLOCK
+    part = np.zeros((nblk, nb, N_STATS))
+    run(
+        _stats_blocks, nblk,
+        hv, g, kid_ptr, kid,
+        _c(L), _c(omega), _c(omegadot), _c(acc), _c(force), _c(moment),
+        part,
+        min_per_thread=max(1, MIN_PER_THREAD // STATS_BLOCK),
+    )  # fmt: skip
+    out = np.zeros((nb, N_STATS))
+    for k in range(nblk):
+        out += part[k]
+    return out
+
+
+@_njit()
+def _stats_blocks(k0, k1, hv, g, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM, part):
+    """Blocks k0:k1 of :func:`normal_statistics` (one partial sum per block and body)."""
+    n, nb = L.shape[0], L.shape[1]
+    A = np.empty((nb, 3, 3))
+    g0, g1, g2 = g[0], g[1], g[2]
+    for k in range(k0, k1):
+        i0 = k * STATS_BLOCK
+        i1 = min(n, i0 + STATS_BLOCK)
+        for b in range(nb):
+            Cb0, Cb1, Cb2 = hv[b, 1, 0], hv[b, 1, 1], hv[b, 1, 2]
+            acc = np.zeros(N_STATS)
+            for i in range(i0, i1):
+                _rot(L, i, b, A)
+                x0, x1, x2 = ACC[i, b, 0] - g0, ACC[i, b, 1] - g1, ACC[i, b, 2] - g2
+                F0, F1, F2 = FRC[i, b, 0], FRC[i, b, 1], FRC[i, b, 2]
+                c0, c1, c2 = _mv(A, b, Cb0, Cb1, Cb2)
+                z0, z1, z2 = _cross(c0, c1, c2, F0, F1, F2)
+                tw0, tw1, tw2 = MOM[i, b, 0] + z0, MOM[i, b, 1] + z1, MOM[i, b, 2] + z2
+                y0, y1, y2 = F0, F1, F2
+                for q in range(kid_ptr[b], kid_ptr[b + 1]):
+                    kk = kid[q]
+                    G0, G1, G2 = FRC[i, kk, 0], FRC[i, kk, 1], FRC[i, kk, 2]
+                    y0, y1, y2 = y0 - G0, y1 - G1, y2 - G2
+                    c0, c1, c2 = _mv(A, b, hv[kk, 2, 0], hv[kk, 2, 1], hv[kk, 2, 2])
+                    z0, z1, z2 = _cross(c0, c1, c2, G0, G1, G2)
+                    tw0 -= MOM[i, kk, 0] + z0
+                    tw1 -= MOM[i, kk, 1] + z1
+                    tw2 -= MOM[i, kk, 2] + z2
+                t0, t1, t2 = _mtv(A, b, tw0, tw1, tw2)
+                e0, e1, e2 = _mtv(A, b, Wm[i, b, 0], Wm[i, b, 1], Wm[i, b, 2])
+                d0, d1, d2 = _mtv(A, b, Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2])
+                acc[0] += x0 * x0
+                acc[1] += x1 * x1
+                acc[2] += x2 * x2
+                acc[3] += x0 * y0
+                acc[4] += x1 * y1
+                acc[5] += x2 * y2
+                acc[6] += y0 * y0
+                acc[7] += y1 * y1
+                acc[8] += y2 * y2
+                # W = [[ω̇1, −ω2ω3, ω2ω3], [ω1ω3, ω̇2, −ω1ω3], [−ω1ω2, ω1ω2, ω̇3]]
+                p23, p13, p12 = e1 * e2, e0 * e2, e0 * e1
+                W00, W01, W02 = d0, -p23, p23
+                W10, W11, W12 = p13, d1, -p13
+                W20, W21, W22 = -p12, p12, d2
+                a00 = W00 * W00 + W10 * W10 + W20 * W20
+                a01 = W00 * W01 + W10 * W11 + W20 * W21
+                a02 = W00 * W02 + W10 * W12 + W20 * W22
+                a11 = W01 * W01 + W11 * W11 + W21 * W21
+                a12 = W01 * W02 + W11 * W12 + W21 * W22
+                a22 = W02 * W02 + W12 * W12 + W22 * W22
+                acc[9] += a00
+                acc[10] += a01
+                acc[11] += a02
+                acc[12] += a01
+                acc[13] += a11
+                acc[14] += a12
+                acc[15] += a02
+                acc[16] += a12
+                acc[17] += a22
+                acc[18] += W00 * t0 + W10 * t1 + W20 * t2
+                acc[19] += W01 * t0 + W11 * t1 + W21 * t2
+                acc[20] += W02 * t0 + W12 * t1 + W22 * t2
+                acc[21] += t0 * t0 + t1 * t1 + t2 * t2
+            for q in range(N_STATS):
+                part[k, b, q] = acc[q]

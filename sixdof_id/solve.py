@@ -224,7 +224,6 @@ def solve(
     check_rtol : relative tolerance of the data check and multiplier residual for noisy
         data (``noise.check_tolerance``); default the noise-free 1e-6.
     """
-    from . import multipliers as mp
 
     n = samples.n_samples
     if method is None:
@@ -245,75 +244,101 @@ def solve(
         ident = identification
     masses, inertias, subs = model_parameters(robot, ident)
 
-    wrenches = None
     if engine == "fast":
-        res = fast.multipliers_and_closing(robot, state, samples.moment, masses, inertias, form)
-        lam, mres, ranks, qerr = res.lam, res.residual, res.phi_q_rank, res.closing_error
-        dc_abs, dc_rel = res.data_residual, res.data_residual_rel
-        deficient = res.deficient_rows
-        wrenches = res.force, res.moment
-    elif engine != "dense":
-        raise ValueError(f"unknown engine {engine!r}; expected 'fast' or 'dense'")
+        out = SampleOutputs.from_fast(
+            fast.multipliers_and_closing(robot, state, samples.moment, masses, inertias, form)
+        )
+    elif engine == "dense":
+        out = _dense_outputs(robot, state, samples.moment, masses, inertias, form)
     else:
-        from .constraints import constraint_jacobian
-
-        m = mp.multipliers_dense(robot, state, samples.moment, masses, inertias, form)
-        lam, mres = m.lam, m.residual
-        rep = rank_report(robot, constraint_jacobian(robot, state.L, form, state.A), state.L)
-        ranks, deficient = rep.rank, rep.deficient_rows
-        dc = mp.data_check(robot, state, form)
-        dc_abs, dc_rel = dc.abs_residual, dc.rel_residual
-        qerr = np.full(n, np.nan)
-        if rep.full_rank:
-            _, _, qerr = mp.closing_check_dense(
-                robot, state, samples.moment, masses, inertias, form
-            )
-
+        raise ValueError(f"unknown engine {engine!r}; expected 'fast' or 'dense'")
     return _assemble(
         robot,
-        samples.time,
-        samples.interpolated,
+        samples,
         ident,
         form,
-        lam,
-        mres,
-        ranks,
-        deficient,
-        dc_abs,
-        dc_rel,
-        qerr,
-        wrenches,
+        out,
         subs,
-        samples.source,
-        list(samples.notes),
         check_rtol,
         extra_notes,
         state=state,
     )
 
 
+@dataclass
+class SampleOutputs:
+    """What λ and the checks give at each sample, from either engine (arrays (n, …)).
+
+    force, moment : the hinge constraint wrenches, or None to derive them from λ.
+    """
+
+    lam: np.ndarray
+    residual: np.ndarray
+    phi_q_rank: np.ndarray
+    deficient_rows: list
+    data_residual: np.ndarray
+    data_residual_rel: np.ndarray
+    closing_error: np.ndarray
+    force: np.ndarray | None = None
+    moment: np.ndarray | None = None
+
+    @classmethod
+    def from_fast(cls, res) -> SampleOutputs:
+        return cls(
+            res.lam,
+            res.residual,
+            res.phi_q_rank,
+            list(res.deficient_rows),
+            res.data_residual,
+            res.data_residual_rel,
+            res.closing_error,
+            res.force,
+            res.moment,
+        )
+
+
+def _dense_outputs(robot, state, moment, masses, inertias, form) -> SampleOutputs:
+    """The reference path: batched SVD least squares, rank report, dense 78×78 solves."""
+    from . import multipliers as mp
+    from .constraints import constraint_jacobian
+
+    m = mp.multipliers_dense(robot, state, moment, masses, inertias, form)
+    rep = rank_report(robot, constraint_jacobian(robot, state.L, form, state.A), state.L)
+    dc = mp.data_check(robot, state, form)
+    qerr = np.full(state.n_samples, np.nan)
+    if rep.full_rank:
+        _, _, qerr = mp.closing_check_dense(robot, state, moment, masses, inertias, form)
+    return SampleOutputs(
+        m.lam,
+        m.residual,
+        rep.rank,
+        rep.deficient_rows,
+        dc.abs_residual,
+        dc.rel_residual,
+        qerr,
+    )
+
+
 def _assemble(
     robot,
-    time,
-    interpolated,
+    samples,
     ident,
     form,
-    lam,
-    mres,
-    ranks,
-    deficient,
-    dc_abs,
-    dc_rel,
-    qerr,
-    wrenches,
+    out: SampleOutputs,
     subs,
-    source,
-    notes,
     check_rtol,
     extra_notes=(),
     state=None,
 ) -> SolveResult:
-    """Judge validity, write the notes and build the :class:`SolveResult` (both paths)."""
+    """Judge validity, write the notes and build the :class:`SolveResult` (both engines
+    and the stream).  ``samples`` needs only ``time``, ``interpolated``, ``source`` and
+    ``notes``; λ and the wrenches may cover the first samples only (streaming).
+    """
+    time, interpolated = samples.time, samples.interpolated
+    lam, mres, ranks, deficient = out.lam, out.residual, out.phi_q_rank, out.deficient_rows
+    dc_abs, dc_rel, qerr = out.data_residual, out.data_residual_rel, out.closing_error
+    wrenches = None if out.force is None else (out.force, out.moment)
+    source, notes = samples.source, list(samples.notes)
     n = len(time)
     data_tol = DATA_RESIDUAL_RTOL if check_rtol is None else check_rtol
     mult_tol = MULTIPLIER_RESIDUAL_RTOL if check_rtol is None else check_rtol
@@ -538,22 +563,9 @@ def solve_stream(
         if progress:
             progress(2, i1)
     notes.append(f"streamed in chunks of {chunk_rows} rows (two passes)")
-    return _assemble(
-        robot,
-        time,
-        np.zeros(n, bool),
-        ident,
-        form,
-        lam,
-        mres,
-        ranks,
-        deficient,
-        dc_abs,
-        dc_rel,
-        qerr,
-        (force, moment),
-        subs,
-        str(path),
-        notes,
-        None,
-    )
+    from types import SimpleNamespace
+
+    record = SimpleNamespace(time=time, interpolated=np.zeros(n, bool), source=str(path))
+    record.notes = notes
+    out = SampleOutputs(lam, mres, ranks, deficient, dc_abs, dc_rel, qerr, force, moment)
+    return _assemble(robot, record, ident, form, out, subs, None)
