@@ -1,24 +1,33 @@
-"""Speed of the solve job: the fast engine, the dense 78×78 baseline and Pinocchio (issue 5).
+"""Speed of the solve job: the fast engine (compiled and numpy), the dense 78×78 baseline and
+Pinocchio (issue 5).
 
     python benchmarks/bench_solve.py [--samples 100000] [--dense-samples 5000] [--repeat 3]
                                      [--pin-samples N] [--profile]
 
 Everything is measured in this one process, on a multi-sine record of the paper robot
-(``configs/paper_robot.yaml``) at 1 kHz, best of ``--repeat`` runs after a warm-up:
+(``configs/paper_robot.yaml``) at 1 kHz, best of ``--repeat`` runs (wall time), after a
+warm-up run of every measured call (numba compiles or loads its cache there, and the large
+arrays are first touched):
 
 * the full solve job, ``solve.solve(robot, samples, method='lsq', engine='fast')``
-  (identification, λ at every sample, closing check, data check, hinge wrenches), as
-  ``solve.py`` is wired now, and with the drop-in kernels of ``sixdof_id.fast``
-  (``state_from_samples``, ``regressors``, ``constraint_wrenches``) substituted for the
-  reference ones that ``solve.py`` calls — the change proposed for ``solve.py``;
-* the fast multipliers/closing/data/rank kernel alone (``fast.multipliers_and_closing``);
+  (identification, λ at every sample, closing check, data check, hinge wrenches), with the
+  compiled kernels of ``sixdof_id.jit`` (``SIXDOF_ID_JIT=1``, when numba is importable) and
+  with the numpy code of ``sixdof_id.fast`` only (``SIXDOF_ID_JIT=0``);
+* its parts: the state kinematics (read by the numpy path only; ``fast.state_from_samples``
+  is lazy), ``fast.regressors`` + ``identify.normal_statistics``
+  and the fused ``fast.normal_statistics``, and ``fast.multipliers_and_closing`` (λ,
+  closing, data check, rank, wrenches) — compiled on all threads, compiled on one thread
+  (``SIXDOF_ID_JIT_THREADS=1``) and numpy;
 * the dense batched baseline: ``dynamics.assemble_eq66`` and ``np.linalg.solve`` on the
   (n, 78, 78) stack, on a subset of ``--dense-samples`` samples, scaled to samples/s;
 * when ``pinocchio`` is importable, a Python loop of
   ``pinocchio.computeJointTorqueRegressor(model, data, q, v, a)`` over ``--pin-samples``
-  samples (default: all) of the same motion; the model is built from the robot (revolute
-  joints about the hinge axes, placements from the rest pose).  It is a speed baseline
-  only, not numerically comparable with our outputs.
+  samples (default: as many as the record) of the same motion; the model is built from the
+  robot (revolute joints about the hinge axes, placements from the rest pose).  It is a
+  speed baseline only, not numerically comparable with our outputs.
+
+The machine (CPU model, usable cores, load average) and the numpy/numba versions are printed
+with the results; on a shared machine the load average says whether the numbers are clean.
 """
 
 from __future__ import annotations
@@ -27,6 +36,8 @@ import argparse
 import contextlib
 import cProfile
 import io
+import os
+import platform
 import pstats
 import sys
 import time
@@ -41,6 +52,7 @@ if str(ROOT) not in sys.path:
 from sixdof_id import fast, solve  # noqa: E402
 from sixdof_id import simulate as sim  # noqa: E402
 from sixdof_id.dynamics import assemble_eq66  # noqa: E402
+from sixdof_id.identify import normal_statistics  # noqa: E402
 from sixdof_id.model import load_robot  # noqa: E402
 from sixdof_id.state import state_from_samples  # noqa: E402
 
@@ -48,18 +60,13 @@ CONFIG = ROOT / "configs" / "paper_robot.yaml"
 RATE = 1000.0  # Hz
 SEED = 20220499
 
-#: the reference kernels that solve.py calls, and their drop-in fast equivalents
-DROP_INS = {
-    "state_from_samples": fast.state_from_samples,
-    "regressors": fast.regressors,
-    "constraint_wrenches": fast.constraint_wrenches,
-}
 
-
-def best_time(fn, repeat: int) -> float:
-    """Best wall time of ``repeat`` calls of fn(), in s."""
+def best_time(fn, repeat: int, warmup: bool = True) -> float:
+    """Best wall time of ``repeat`` calls of fn(), in s, after one untimed call."""
+    if warmup:
+        fn()
     best = float("inf")
-    for _ in range(repeat):
+    for _ in range(max(1, repeat)):
         t0 = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - t0)
@@ -67,18 +74,52 @@ def best_time(fn, repeat: int) -> float:
 
 
 @contextlib.contextmanager
-def fast_drop_ins():
-    """Substitute the drop-in fast kernels for the names that ``solve.py`` imported."""
-    saved = {}
+def env(**values):
+    """Set environment variables (None: unset) for the block."""
+    saved = {k: os.environ.get(k) for k in values}
     try:
-        for name, fn in DROP_INS.items():
-            if hasattr(solve, name):
-                saved[name] = getattr(solve, name)
-                setattr(solve, name, fn)
-        yield sorted(saved)
+        for k, v in values.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        yield
     finally:
-        for name, fn in saved.items():
-            setattr(solve, name, fn)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def machine() -> str:
+    """CPU model, usable cores, load average, Python/numpy/numba versions."""
+    model = platform.processor() or platform.machine()
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    try:
+        import numba
+
+        nb = numba.__version__
+    except ImportError:
+        nb = "not installed"
+    return (
+        f"{model}, {cores} usable core(s), load average {load()}; Python "
+        f"{platform.python_version()}, numpy {np.__version__}, numba {nb}"
+    )
+
+
+def load() -> str:
+    with contextlib.suppress(OSError):
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    return "n/a"
 
 
 def pinocchio_model(robot, pin):
@@ -121,47 +162,90 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--samples", type=int, default=100_000, help="record length (samples)")
     ap.add_argument("--dense-samples", type=int, default=5_000, help="subset for the dense")
-    ap.add_argument("--pin-samples", type=int, default=None, help="Pinocchio loop length")
-    ap.add_argument("--repeat", type=int, default=3, help="runs per measurement (best)")
+    ap.add_argument("--pin-samples", type=int, default=None,
+                    help="Pinocchio loop length (default: --samples)")  # fmt: skip
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs per measurement (best)")
     ap.add_argument("--profile", action="store_true", help="cProfile the fast solve job")
     args = ap.parse_args(argv)
     n = max(2, args.samples)
 
+    print(f"machine: {machine()}")
     robot = load_robot(CONFIG)
     motion = sim.multisine_motion(robot.n_bodies, seed=SEED)
     t0 = time.perf_counter()
     samples = sim.generate(robot, motion, (n - 1) / RATE, RATE)
+    n = samples.n_samples
     print(
-        f"data: {samples.n_samples} samples of {motion.describe()} on {robot.name} "
+        f"data: {n} samples of {motion.describe()} on {robot.name} "
         f"({time.perf_counter() - t0:.1f} s to generate)"
     )
-    n = samples.n_samples
+    try:
+        jit = fast.jit_module(n, True)
+    except ImportError as exc:
+        jit = None
+        print(f"compiled kernels: unavailable ({exc}); numpy rows only")
     rows = []
 
     def job():
         return solve.solve(robot, samples, method="lsq", engine="fast")
 
-    warm = samples.take(np.arange(min(n, 2000)))
-    solve.solve(robot, warm, method="lsq", engine="fast")
-    job()  # warm-up at full size (first-touch page faults of the large arrays)
-    t_job = best_time(job, args.repeat)
-    rows.append(("solve.solve(engine='fast'), solve.py as wired now", n, t_job))
-    with fast_drop_ins() as patched:
-        job()
-        t_fast = best_time(job, args.repeat)
-        result = job()
-    rows.append((f"  … with fast drop-ins for {', '.join(patched)}", n, t_fast))
+    # ---- warm-up: numba compiles (or loads its cache) here, not in the timings -----------
+    t0 = time.perf_counter()
+    if jit is not None:
+        with env(SIXDOF_ID_JIT="1"):
+            solve.solve(robot, samples.take(np.arange(min(n, 50))), method="lsq", engine="fast")
+    t_warm = time.perf_counter() - t0
+    if jit is not None:
+        print(f"warm-up: numba import and compile/cache load {t_warm:.2f} s (not timed); "
+              f"{jit.n_threads(n)} thread(s) for {n} samples")  # fmt: skip
+
+    # ---- the full job ----------------------------------------------------------------------
+    t_job = None
+    if jit is not None:
+        with env(SIXDOF_ID_JIT="1"):
+            t_job = best_time(job, args.repeat)
+            result = job()
+        rows.append(("solve.solve(engine='fast'), compiled kernels", n, t_job))
+    with env(SIXDOF_ID_JIT="0"):
+        t_np = best_time(job, args.repeat)
+        result_np = job()
+    rows.append(("solve.solve(engine='fast'), numpy only (SIXDOF_ID_JIT=0)", n, t_np))
+    if t_job is None:
+        t_job, result = t_np, result_np
     assert np.nanmax(result.closing_error) < 1e-6, "fast job: closing check failed"
+    scale = np.abs(result_np.lam).max()
+    assert np.allclose(result.lam, result_np.lam, rtol=0, atol=1e-9 * scale), "paths differ"
 
-    state = fast.state_from_samples(samples)
+    # ---- its parts -------------------------------------------------------------------------
     m, J, _ = solve.model_parameters(robot, result.identification)
-    t_state = best_time(lambda: fast.state_from_samples(samples), args.repeat)
-    t_kernel = best_time(
-        lambda: fast.multipliers_and_closing(robot, state, samples.moment, m, J), args.repeat
-    )
-    rows.append(("  fast.state_from_samples", n, t_state))
-    rows.append(("  fast.multipliers_and_closing (λ, closing, data, rank)", n, t_kernel))
+    f, mo = samples.force, samples.moment
+    rows.append(("  state kinematics A, ω(i), ω̇(i) (numpy path only)", n,
+                 best_time(lambda: fast.state_from_samples(samples).A, args.repeat)))  # fmt: skip
+    st = fast.state_from_samples(samples)
+    modes = [("compiled", True, None), ("compiled, 1 thread", True, "1"), ("numpy", False, None)]
+    if jit is None:
+        modes = modes[2:]
+    for label, use, threads in modes:
+        with env(SIXDOF_ID_JIT_THREADS=threads):
+            if threads is None:
+                t_reg = best_time(
+                    lambda u=use: normal_statistics(fast.regressors(robot, st, f, mo, jit=u)),
+                    args.repeat,
+                )
+                rows.append((f"  fast.regressors + identify.normal_statistics, {label}", n,
+                             t_reg))  # fmt: skip
+                if use:
+                    t_stats = best_time(
+                        lambda: fast.normal_statistics(robot, st, f, mo, jit=True), args.repeat
+                    )
+                    rows.append(("  fast.normal_statistics (fused), compiled", n, t_stats))
+            t_k = best_time(
+                lambda u=use: fast.multipliers_and_closing(robot, st, mo, m, J, jit=u),
+                args.repeat,
+            )
+            rows.append((f"  fast.multipliers_and_closing, {label}", n, t_k))
 
+    # ---- dense baseline ----------------------------------------------------------------------
     nd = min(args.dense_samples, n)
     sub = samples.take(np.arange(nd))
     dstate = state_from_samples(sub)
@@ -176,13 +260,15 @@ def main(argv=None) -> int:
     rows.append(("dense baseline: assemble_eq66 + np.linalg.solve (n,78,78)", nd, t_dense))
     rows.append(("  np.linalg.solve alone", nd, t_lu))
 
+    # ---- Pinocchio -----------------------------------------------------------------------------
     t_pin = None
     try:
         import pinocchio as pin
     except ImportError:
         pin = None
+        print("pinocchio: not installed (no Pinocchio row)")
     if pin is not None:
-        npin = n if args.pin_samples is None else min(args.pin_samples, n)
+        npin = n if args.pin_samples is None else max(1, min(args.pin_samples, n))
         th, thd, thdd = motion(samples.time[:npin])
         model = pinocchio_model(robot, pin)
         data = model.createData()
@@ -195,25 +281,30 @@ def main(argv=None) -> int:
         t_pin = best_time(pin_loop, max(1, min(args.repeat, 2)))
         rows.append(("pinocchio.computeJointTorqueRegressor, Python loop", npin, t_pin))
 
-    print(f"\n{'measurement':60s} {'samples':>8s} {'seconds':>9s} {'samples/s':>12s}")
+    # ---- report ---------------------------------------------------------------------------------
+    w = max(len(r[0]) for r in rows)
+    print(f"\n{'measurement':{w}s} {'samples':>8s} {'seconds':>9s} {'samples/s':>12s}")
     for label, k, sec in rows:
-        print(f"{label:60s} {k:8d} {sec:9.4f} {rate(k, sec):12,.0f}")
-    fast_rate = rate(n, t_fast)
-    print(f"\nfast job / dense baseline : {fast_rate / rate(nd, t_dense):7.1f}×")
+        print(f"{label:{w}s} {k:8d} {sec:9.4f} {rate(k, sec):12,.0f}")
+    fast_rate = rate(n, t_job)
+    print(f"\nfast job ({'compiled' if jit is not None else 'numpy'}): {fast_rate:,.0f} samples/s"
+          f" = {1e5 * t_job / n:.3f} s per 10⁵ samples")  # fmt: skip
+    print(f"fast job / dense baseline : {fast_rate / rate(nd, t_dense):7.1f}×")
     print(f"fast job / np.linalg.solve: {fast_rate / rate(nd, t_lu):7.1f}×")
     if t_pin is not None:
         print(f"fast job / pinocchio loop : {fast_rate / rate(npin, t_pin):7.1f}×")
-    print(f"(as wired now: {rate(n, t_job):,.0f} samples/s)")
+    if jit is not None:
+        print(f"compiled job / numpy job  : {t_np / t_job:7.1f}×")
+    print(f"load average at the end: {load()}")
 
     if args.profile:
-        with fast_drop_ins():
-            prof = cProfile.Profile()
-            prof.enable()
-            job()
-            prof.disable()
+        prof = cProfile.Profile()
+        prof.enable()
+        job()
+        prof.disable()
         buf = io.StringIO()
         pstats.Stats(prof, stream=buf).sort_stats("cumulative").print_stats(25)
-        print("\nprofile of the fast solve job (with drop-ins), by cumulative time:")
+        print("\nprofile of the fast solve job, by cumulative time:")
         print(buf.getvalue())
     return 0
 

@@ -78,6 +78,19 @@ Inside, samples are processed in blocks of :data:`CHUNK` so that the
 temporaries stay in cache; the loops run over bodies, hinges and blocks, never over
 single samples.  Cost per sample and hinge, in element-wise operations: ≈ 120 for λ,
 ≈ 170 for the data check, ≈ 330 for the closing check.
+
+Compiled kernels
+----------------
+At that size numpy's per-operation cost is the limit.  :mod:`sixdof_id.jit` (numba,
+optional: ``pip install -e .[jit]``) runs the same arithmetic one sample at a time in
+compiled loops, on several threads: :func:`multipliers_and_closing` (``dot`` form),
+:func:`regressors` and :func:`normal_statistics` use it when numba is importable and the
+call has at least :data:`JIT_MIN_SAMPLES` samples, so that small solves never pay numba's
+import or a first compile; the environment variable ``SIXDOF_ID_JIT`` (``0``/``1``/``auto``)
+and the ``jit=`` keyword override that (:func:`jit_module`).  Both paths give the same
+values to rounding (tests/test_jit.py).  The kernels read Λ and the measured world ω, ω̇
+directly, so :func:`state_from_samples` is lazy: A(Λ), ω(i), ω̇(i), Λ̇ and Λ̈ are only
+computed if something reads them.
 """
 
 from __future__ import annotations

@@ -14,21 +14,30 @@ blocks of samples:
   λ; the per-hinge data residual Φ_q·q̈ − ζ with the dense normalization
   ‖Φ_q‖_F·‖q̈‖ + ‖ζ‖; rank Φ_q by the per-hinge rule; the closing check by the
   articulated-body elimination of δ = q̈_fwd − q̈_meas; the hinge constraint moments.
-* :func:`regressors` — the per-body regressors x, y, W, t of SPEC §6.
+* :func:`regressors` — the per-body regressors x, y, W, t of SPEC §6;
+* :func:`normal_statistics` — their per-body sums of products (the normal equations of
+  ``identify``), without building the regressor arrays.
 
-Both read the measured arrays directly (Λ, world ω and ω̇, a, F, M; sample-major
+All read the measured arrays directly (Λ, world ω and ω̇, a, F, M; sample-major
 (n, nb, k), C order) and compute A(Λ) (Eq. 24) and ω(i) = Aᵀω, ω̇(i) = Aᵀω̇ on the fly,
 so no (n, nb, 3, 3) array is ever read.  The robot enters as flat arrays (:func:`geometry`).
 Errors follow numpy (a division by zero gives ±inf/NaN, which the caller detects through
-the rank), and nothing is fused with ``fastmath``, so results agree with the numpy path to
-rounding (≈1e-13 relative).
+the rank).  The only fast-math licence is ``contract`` (a·b + c may become one fused
+multiply-add), so results agree with the numpy path to rounding (≈1e-15 relative).
+
+Threads: :func:`run` splits the samples into contiguous ranges, one per thread
+(:func:`n_threads`: the usable CPUs, at most one per :data:`MIN_PER_THREAD` samples, or
+``SIXDOF_ID_JIT_THREADS``).  The kernels release the GIL (``nogil=True``) and write disjoint
+rows, and the normal statistics are summed per fixed block of :data:`STATS_BLOCK` samples,
+so every result is bit-for-bit the same for any number of threads.  Plain Python threads
+are used instead of numba's ``parallel=True``: no OpenMP/TBB threading layer (which may not
+be fork-safe or thread-safe), and a single compiled version of each kernel.
 
 Compilation: every kernel is ``njit(cache=True)``; the machine code is written to the
 ``__pycache__`` folder next to this file (or numba's user-wide cache, or ``NUMBA_CACHE_DIR``)
-and loaded from there by later processes.  Where no cache folder is writable the kernels are
-compiled without a cache, silently.  :data:`PARALLEL`: the sample loop of
-:func:`dot_form` runs as a ``prange`` over blocks of :data:`BLOCK` samples on numba's
-threads (every sample is independent, so the results do not depend on the thread count).
+and loaded from there by later processes (≈0.3 s including numba's import; the first
+compile takes ≈8 s).  Where no cache folder is writable the kernels are compiled without a
+cache, and numba's warnings about the cache are silenced.
 """
 
 from __future__ import annotations
@@ -49,7 +58,7 @@ MIN_PER_THREAD = 8192
 #: samples per block of :func:`regressors` (its inputs stay in cache across the bodies)
 BLOCK = 512
 
-_OPTS = {"error_model": "numpy", "nogil": True}
+_OPTS = {"error_model": "numpy", "nogil": True, "fastmath": {"contract"}}
 
 
 def _njit(**kw):
@@ -92,11 +101,18 @@ def run(kernel, n: int, *args, min_per_thread: int | None = None) -> None:
     so the threads run in parallel and the results do not depend on their number.  Plain
     Python threads, created per call: no numba threading layer, fork- and thread-safe.
     The first call of a kernel compiles it (or loads it from the cache), in this thread,
-    with numba's warnings (e.g. that the cache cannot be written) silenced.
+    with numba's warnings (e.g. that the cache cannot be written) silenced; later calls
+    leave the warning filters alone (``warnings.catch_warnings`` is not thread-safe).
     """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", NumbaWarning)
-        kernel(0, 0, *args)  # compile/load now, not in the workers
+    if not kernel.signatures:  # compile/load now, in this thread, not in the workers
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NumbaWarning)
+            for _ in range(8):
+                try:
+                    kernel(0, 0, *args)
+                    break
+                except OSError:  # the cache folder turned unwritable: numba keeps the
+                    continue  # compiled code before it saves it, so the next try goes on
     t = n_threads(n if min_per_thread is None else n * MIN_PER_THREAD // min_per_thread)
     if t == 1:
         kernel(0, n, *args)
@@ -277,7 +293,7 @@ def _dot_samples(
     Ss = np.zeros((nb, 3))  # Σ_k (τ_k u_k + c_pk × F_k − λ_k4 w1_k − λ_k5 w2_k)
     Ns = np.zeros((nb, 3))  # Σ_k τ_k u_k
     Ps = np.zeros(nb)  # Σ_k of the Λ-direction terms
-    S6 = np.zeros((nb, 6, 6))  # Σ_k articulated inertias
+    S6 = np.zeros((nb, 6, 6))  # Σ_k articulated inertias (upper triangle)
     pA = np.zeros((nb, 6))  # Σ_k articulated biases
     # articulated-body elimination, per hinge
     Ud = np.empty((nh, 6))
@@ -286,6 +302,7 @@ def _dot_samples(
     s6 = np.empty((nh, 6))
     I6 = np.empty((6, 6))
     U = np.empty(6)
+    Ik = np.empty(6)
     pw = np.empty(6)
     y = np.empty((nb, 6))
 
@@ -566,7 +583,7 @@ def _dot_samples(
                     I6[a, bb] = t
                     I6[bb, a] = t
             for a in range(6):
-                for bb in range(6):
+                for bb in range(a, 6):
                     S6[c, a, bb] = 0.0
             pw[0] = pA[c, 0] + mu0
             pw[1] = pA[c, 1] + mu1
@@ -589,12 +606,16 @@ def _dot_samples(
             kap[j, 3] = rho[j, 0] - x0
             kap[j, 4] = rho[j, 1] - x1
             kap[j, 5] = rho[j, 2] - x2
+            # U = I6·s, Ik = I6·κ in one pass over I6
             sU = 0.0
             for a in range(6):
                 t = 0.0
+                tk = 0.0
                 for bb in range(6):
                     t += I6[a, bb] * s6[j, bb]
+                    tk += I6[a, bb] * kap[j, bb]
                 U[a] = t
+                Ik[a] = tk
                 sU += s6[j, a] * t
             invD = 1.0 / sU
             Uk = 0.0
@@ -606,17 +627,12 @@ def _dot_samples(
             cf_ = (Uk + sp) * invD
             coef[j] = cf_
             if p >= 0:
+                # the parent's share: bias and articulated inertia (upper triangle only)
                 for a in range(6):
-                    t = 0.0
-                    for bb in range(6):
-                        t += I6[a, bb] * kap[j, bb]
-                    pA[p, a] += (t + pw[a]) - U[a] * cf_
+                    pA[p, a] += (Ik[a] + pw[a]) - U[a] * cf_
                 for a in range(6):
                     for bb in range(a, 6):
-                        t = I6[a, bb] - U[a] * Ud[j, bb]
-                        S6[p, a, bb] += t
-                        if bb > a:
-                            S6[p, bb, a] += t
+                        S6[p, a, bb] += I6[a, bb] - U[a] * Ud[j, bb]
 
         # ---- closing check, root first: δ and its norm -----------------------------------
         dq2 = 0.0

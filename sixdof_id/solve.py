@@ -15,7 +15,13 @@ import numpy as np
 
 from .constraints import rank_report
 from .dynamics import constraint_wrenches
-from .identify import Identification, identify, regressors, structural_analysis
+from .identify import (
+    Identification,
+    identify,
+    identify_from_statistics,
+    regressors,
+    structural_analysis,
+)
 from .state import state_from_samples
 
 #: relative data residual ‖Φ_q·q̈ − ζ‖ above which the data do not fit the model
@@ -231,17 +237,21 @@ def solve(
     if engine == "fast":
         from . import fast
 
-        # same values, component-major memory: the per-sample kernels run several× faster
+        # lazy, component-major state: the kernels read the measured data directly
         state = fast.state_from_samples(samples)
-        build_regressors = fast.regressors
     else:
         state = state_from_samples(samples)
-        build_regressors = regressors
-    if identification is None:
-        reg = build_regressors(robot, state, samples.force, samples.moment)
-        ident = identify(robot, reg, method, structural_analysis(robot), weights, dof_factor)
-    else:
+    if identification is not None:
         ident = identification
+    elif engine == "fast" and weights is None:
+        stats = fast.normal_statistics(robot, state, samples.force, samples.moment)
+        ident = identify_from_statistics(
+            robot, stats, method, structural_analysis(robot), dof_factor
+        )
+    else:
+        build = fast.regressors if engine == "fast" else regressors
+        reg = build(robot, state, samples.force, samples.moment)
+        ident = identify(robot, reg, method, structural_analysis(robot), weights, dof_factor)
     masses, inertias, subs = model_parameters(robot, ident)
 
     if engine == "fast":
@@ -510,7 +520,7 @@ def solve_stream(
     (phase 1 or 2).
     """
     from . import fast
-    from .identify import add_statistics, identify_from_statistics, normal_statistics
+    from .identify import add_statistics
     from .io.wide_csv import data_options, iter_wide_csv
 
     opts = data_options(robot)
@@ -521,8 +531,9 @@ def solve_stream(
     done = 0
     for chunk in iter_wide_csv(path, robot, chunksize=chunk_rows, **opts):
         state = fast.state_from_samples(chunk)
-        reg = fast.regressors(robot, state, chunk.force, chunk.moment)
-        stats = add_statistics(stats, normal_statistics(reg))
+        stats = add_statistics(
+            stats, fast.normal_statistics(robot, state, chunk.force, chunk.moment)
+        )
         times.append(np.asarray(chunk.time, float))
         notes += [x for x in chunk.notes if x not in notes]
         done += chunk.n_samples

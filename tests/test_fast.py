@@ -83,6 +83,13 @@ def tree_robot_dict() -> dict:
     }
 
 
+@pytest.fixture(autouse=True)
+def numpy_path(monkeypatch):
+    """These tests are about the numpy code of ``fast``: never the compiled kernels of
+    ``sixdof_id.jit`` (tests/test_jit.py compares those), whatever SIXDOF_ID_JIT says."""
+    monkeypatch.setenv(fast.JIT_ENV, "0")
+
+
 def samples_at_random_times(robot, n=N_SAMPLES, seed=0) -> Samples:
     """Consistent measured data of a seeded multi-sine motion at n random times in [0, 4] s."""
     rng = np.random.default_rng(seed)
@@ -360,6 +367,20 @@ def test_state_equals_reference(case):
     np.testing.assert_allclose(fst.qddot(), state.qddot(), rtol=0, atol=1e-12)
     # component-major memory: one body's component is contiguous over the samples
     assert fst.A[:, 0, 0, 0].flags.c_contiguous
+
+
+def test_state_is_lazy(case):
+    """A, ω(i), ω̇(i) are built on first read (together), Λ̇, Λ̈ on theirs."""
+    _, samples, state = case
+    fst = fast.state_from_samples(samples)
+    derived = {"A", "omega_b", "omegadot_b", "Ldot", "Lddot"}
+    assert not derived & set(vars(fst))
+    np.testing.assert_allclose(fst.omega_b, state.omega_b, rtol=0, atol=1e-13)
+    assert {"A", "omega_b", "omegadot_b"} <= set(vars(fst)) and "Ldot" not in vars(fst)
+    np.testing.assert_allclose(fst.Lddot, state.Lddot, rtol=0, atol=1e-13)
+    assert derived <= set(vars(fst))
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        _ = fst.nothing
 
 
 def test_fast_state_gives_the_same_solve(case):
