@@ -55,6 +55,9 @@ def _param_rows(result: dict) -> tuple[list[list[str]], list[str]]:
     """Table 2 rows and the footnotes (reasons) they refer to."""
     rows = []
     notes: list[str] = []
+    cond = {
+        (c["body"], c["group"]): c["cond"] for c in result["diagnostics"].get("conditioning", [])
+    }
     for rec in result["parameters"]:
         std = rec["std"]
         est = rec["estimate"]
@@ -76,12 +79,35 @@ def _param_rows(result: dict) -> tuple[list[list[str]], list[str]]:
                 _pct(rec["rel_error"]),
                 _num(std, "{:.3e}"),
                 rel_std or "—",
+                _num(
+                    cond.get((rec["body"], _group(rec["parameter"])))
+                    if rec["identifiable"]
+                    else None,
+                    "{:.3g}",
+                ),
             ]
         )
     return rows, [f"[{k + 1}] {n}" for k, n in enumerate(notes)]
 
 
-PARAM_HEADER = ["Body", "Param", "Identified", "True", "Abs error", "Rel error", "σ", "σ %"]
+PARAM_HEADER = [
+    "Body",
+    "Param",
+    "Identified",
+    "True",
+    "Abs error",
+    "Rel error",
+    "σ",
+    "σ %",
+    "cond",
+]
+
+
+def _group(parameter: str) -> str:
+    """The regression a parameter comes from (keys of diagnostics.conditioning)."""
+    if parameter.startswith("J"):
+        return "inertia"
+    return "mass" if parameter == "m" else parameter
 
 
 def _lambda_grid(result: dict, time: float) -> tuple[list[str], list[list[str]]]:
