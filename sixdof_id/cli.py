@@ -8,7 +8,6 @@ inside the commands so that ``sixdof-id --help`` starts fast.
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -82,25 +81,12 @@ def check_output_path(path: str, protect: list[str]) -> Path:
     return target
 
 
-def write_atomic(path: str, content, protect: list[str]) -> None:
-    """Write to ``path`` via a temporary file and a rename; never over an input.
+def write_output(path: str, content, protect: list[str]) -> None:
+    """Write a result to ``--output`` atomically (``atomic.write_atomic``), never over an
+    input.  content : a string, or a callable that writes to the open text stream."""
+    from .atomic import write_atomic
 
-    content : a string, or a callable that writes to the open text stream it is given.
-    """
-    target = check_output_path(path, protect)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", newline="") as fh:
-            if callable(content):
-                content(fh)
-            else:
-                fh.write(content)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    write_atomic(check_output_path(path, protect), content, fsync=True)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -312,13 +298,13 @@ def solve(
         )
     if fmt == "json":
         if to_file:
-            write_atomic(output, result.write_json, protect)
+            write_output(output, result.write_json, protect)
         else:
             result.write_json(sys.stdout)
     else:
         out = result.to_dict(sample_limit=report.MAX_LAMBDA_TABLES)
         if to_file:
-            write_atomic(output, report.render(out, fmt), protect)
+            write_output(output, report.render(out, fmt), protect)
         else:
             text = report.render(out, fmt, console=_stdout_console())
             if text is not None:

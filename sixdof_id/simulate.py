@@ -28,15 +28,13 @@ Loops run over bodies only; every operation is vectorized over samples.
 from __future__ import annotations
 
 import math
-import os
-import secrets
 import sys
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+from .atomic import write_atomic
 from .model import Robot
 from .samples import Samples
 
@@ -567,20 +565,7 @@ def write_wide_csv(samples: Samples, path) -> None:
     if str(path) == "-":
         frame.to_csv(sys.stdout, index=False)
         return
-    path = Path(path)
-    # like open(path, "w"): mode 0o666 less the umask (tempfile.mkstemp would give 0o600)
-    tmp = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            frame.to_csv(fh, index=False)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    write_atomic(path, lambda fh: frame.to_csv(fh, index=False))
 
 
 def paper_reference(robot: Robot, duration: float = 2.0, rate: float = 1000.0) -> Samples:

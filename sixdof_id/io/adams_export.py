@@ -26,8 +26,6 @@ N·mm reads back to within a few units of rounding.
 from __future__ import annotations
 
 import datetime as _dt
-import os
-import secrets
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +35,7 @@ import numpy as np
 
 from sixdof_id.quaternion import rotation_from_quaternion
 
+from ..atomic import write_atomic
 from .adams_map import AdamsMapping, euler313_from_matrix, parse_mapping
 from .units import UnitSystem, factor
 
@@ -309,22 +308,6 @@ def export_results(
 # ---------------------------------------------------------------------------------------
 # text output
 # ---------------------------------------------------------------------------------------
-def _atomic_write(path, text: str) -> None:
-    path = Path(path)
-    tmp = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
 def _block(
     values: np.ndarray, fmt: str, sep: np.ndarray, prefix: str = "", suffix: str = ""
 ) -> str:
@@ -404,7 +387,7 @@ def write_spreadsheet(
     sep = np.full(len(names), "\t", dtype=object).astype(str)
     sep[-1] = "\n"
     text = "\n".join(head) + "\n" + _block(data, "%.16e", sep)
-    _atomic_write(path, text)
+    write_atomic(path, text)
 
 
 def write_xrf(
@@ -535,4 +518,4 @@ def write_xrf(
     text += "</Data>\n"
     text += '<TerminationStatus runTermObject="" runStatus="Successful" />\n'
     text += "</Analysis>\n</Results>\n"
-    _atomic_write(path, text)
+    write_atomic(path, text)
