@@ -54,6 +54,7 @@ from sixdof_id import simulate as sim  # noqa: E402
 from sixdof_id.dynamics import assemble_eq66  # noqa: E402
 from sixdof_id.identify import normal_statistics  # noqa: E402
 from sixdof_id.model import load_robot  # noqa: E402
+from sixdof_id.pinocchio_model import build_model  # noqa: E402
 from sixdof_id.state import state_from_samples  # noqa: E402
 
 CONFIG = ROOT / "configs" / "paper_robot.yaml"
@@ -120,38 +121,6 @@ def load() -> str:
     with contextlib.suppress(OSError):
         return " ".join(Path("/proc/loadavg").read_text().split()[:3])
     return "n/a"
-
-
-def pinocchio_model(robot, pin):
-    """The robot as a Pinocchio chain/tree of revolute joints (joint frame at the hinge
-    point, axes parallel to the child's body axes, placements from the rest pose)."""
-    from scipy.spatial.transform import Rotation
-
-    rest = sim.rest_quaternions(robot)
-    R_rest = Rotation.from_quat(np.roll(rest, -1, axis=1)).as_matrix()  # scalar last
-    model = pin.Model()
-    model.gravity = pin.Motion(np.asarray(robot.gravity, dtype=float), np.zeros(3))
-    ids = []
-    for b, (body, joint) in enumerate(zip(robot.bodies, robot.joints, strict=True)):
-        p = joint.parent_index
-        if p < 0:
-            parent_id, R, t = 0, R_rest[b], joint.point_parent
-        else:
-            parent_id = ids[p]
-            R = R_rest[p].T @ R_rest[b]
-            t = joint.point_parent - robot.joints[p].point_child
-        jid = model.addJoint(
-            parent_id,
-            pin.JointModelRevoluteUnaligned(np.asarray(joint.axis_child, dtype=float)),
-            pin.SE3(R, np.asarray(t, dtype=float)),
-            joint.name,
-        )
-        lever = -np.asarray(joint.point_child, dtype=float)
-        model.appendBodyToJoint(
-            jid, pin.Inertia(body.mass, lever, np.diag(body.inertia)), pin.SE3.Identity()
-        )
-        ids.append(jid)
-    return model
 
 
 def rate(n: int, seconds: float) -> float:
@@ -270,7 +239,7 @@ def main(argv=None) -> int:
     if pin is not None:
         npin = n if args.pin_samples is None else max(1, min(args.pin_samples, n))
         th, thd, thdd = motion(samples.time[:npin])
-        model = pinocchio_model(robot, pin)
+        model, _, _ = build_model(robot)
         data = model.createData()
 
         def pin_loop():

@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 from sixdof_id import simulate as sim
 from sixdof_id.model import load_robot
+from sixdof_id.pinocchio_model import build_model
 
 pin = pytest.importorskip("pinocchio")
 
@@ -36,45 +36,6 @@ RTOL = 1e-12  # relative to the largest magnitude; measured agreement is about 5
 @pytest.fixture(scope="module")
 def robot():
     return load_robot(CONFIG)
-
-
-def build_model(robot):
-    """The robot as a Pinocchio model; returns (model, joint ids, centroid frame ids)."""
-    rest = {
-        name: Rotation.from_quat(q, scalar_first=True).as_matrix()
-        for name, q in robot.rest_pose.items()
-    }
-    model = pin.Model()
-    model.gravity = pin.Motion(np.asarray(robot.gravity, dtype=float), np.zeros(3))
-    joint_ids, frame_ids = [], []
-    for body, joint in zip(robot.bodies, robot.joints, strict=True):
-        p = joint.parent_index
-        R_j = rest[body.name]
-        if p < 0:
-            parent_id, R, t = 0, R_j, joint.point_parent
-        else:
-            R_p = rest[robot.bodies[p].name]
-            parent_id = joint_ids[p]
-            R = R_p.T @ R_j
-            t = joint.point_parent - robot.joints[p].point_child
-        jid = model.addJoint(
-            parent_id,
-            pin.JointModelRevoluteUnaligned(np.asarray(joint.axis_child, dtype=float)),
-            pin.SE3(R, np.asarray(t, dtype=float)),
-            joint.name,
-        )
-        lever = -np.asarray(joint.point_child, dtype=float)
-        model.appendBodyToJoint(
-            jid, pin.Inertia(body.mass, lever, np.diag(body.inertia)), pin.SE3.Identity()
-        )
-        fid = model.addFrame(
-            pin.Frame(
-                f"{body.name}_centroid", jid, pin.SE3(np.eye(3), lever), pin.FrameType.OP_FRAME
-            )
-        )
-        joint_ids.append(jid)
-        frame_ids.append(fid)
-    return model, joint_ids, frame_ids
 
 
 @pytest.fixture(scope="module", params=["multisine", "paper"])
