@@ -47,7 +47,15 @@ failure explained by an upstream failure (a bad ω makes every hinge of that bod
 attributed to it.
 
 Residuals are dimensionless per sample and per body or hinge; each check has one scalar
-tolerance on them, stated and justified in :data:`TOLERANCES`.  All computations are
+tolerance on them, stated and justified in :data:`TOLERANCES`.
+
+Noisy data (``check_data(..., noise='auto')``, the default).  The channel noise σ is
+estimated from the data (:func:`data_noise`); where some group's σ exceeds NOISE_DETECT_REL
+of its RMS, each check's tolerance per body or hinge becomes max(base, noise floor), the
+floor from a seeded parametric bootstrap (:func:`noise_floors`: NOISE_FLOOR_K × the largest
+change of the residual when an independent draw of the same σ is added), and the rate
+checks difference over the step with the smallest error bound (:func:`_fd_step`).
+Noise-free data keep the base tolerances exactly.  All computations are
 vectorized over samples; loops run over bodies, hinges and hypotheses only.
 """
 
@@ -91,7 +99,17 @@ BALANCE_RTOL = 1e-4
 MIN_FD_SAMPLES = 5
 #: a fitted factor "is" a known one when within this relative distance
 FACTOR_RTOL = 0.01
+#: … on noisy data (a rate check's tolerance raised by the noise floor)
+NOISY_FACTOR_RTOL = 0.1
 DEG = 180.0 / math.pi
+#: data are "noisy" when some group's estimated σ exceeds this share of its largest RMS
+NOISE_DETECT_REL = 1e-7
+#: the noise floor of a check is NOISE_FLOOR_K × the largest |Δ residual| of the bootstrap
+NOISE_FLOOR_K = 3.0
+#: seed of the bootstrap's noise draw (the report is deterministic)
+NOISE_SEED = 20240611
+#: the Σ of squared coefficients of the fifth difference (binomial(10, 5))
+_DIFF5_GAIN = 252.0
 _CONJ_TEXT = (
     "quaternions look conjugated (<who>): body-from-world instead of world-from-body; "
     "negate their vector parts"
@@ -142,6 +160,71 @@ TOLERANCES = {
 }
 
 
+#: the base tolerance of each check, by check name (a :class:`Tolerances` field)
+_BASE_FIELD = {
+    "quaternion_norm": "quaternion",
+    "omega_rate": "rate",
+    "omegadot_rate": "rate",
+    "hinge_axes": "axis",
+    "data_check": "data",
+    "hinge_points": "hinge",
+    "hinge_rotation": "hinge",
+    "force_balance": "balance",
+    "moment_balance": "balance",
+}
+
+
+@dataclass
+class Tolerances:
+    """The tolerances every check and hypothesis test uses.
+
+    The base tolerances default to the module constants (``data``: ``solve``'s
+    DATA_RESIDUAL_RTOL).  ``floors``: check name → noise floor per group (nb or nh,), from
+    :func:`noise_floors`; a group's effective tolerance is max(base, floor).
+    """
+
+    quaternion: float = QUAT_NORM_TOL
+    rate: float = RATE_RTOL
+    axis: float = AXIS_TOL
+    hinge: float = HINGE_RTOL
+    balance: float = BALANCE_RTOL
+    data: float | None = None
+    floors: dict = field(default_factory=dict)
+    #: samples per step of the rate checks' central differences (1; larger for noisy data,
+    #: see :func:`_fd_step`)
+    fd_step: int = 1
+
+    def __post_init__(self):
+        if self.data is None:
+            from .solve import DATA_RESIDUAL_RTOL
+
+            self.data = DATA_RESIDUAL_RTOL
+
+    @classmethod
+    def unlimited(cls) -> Tolerances:
+        """Every tolerance infinite: the checks compute their residuals, nothing fails, and
+        no hypothesis is tested (the bootstrap's fast path)."""
+        inf = math.inf
+        return cls(inf, inf, inf, inf, inf, inf)
+
+    def base(self, check: str) -> float:
+        return float(getattr(self, _BASE_FIELD[check]))
+
+    def floor(self, check: str, k: int) -> float:
+        f = self.floors.get(check)
+        return 0.0 if f is None or k >= len(f) else float(f[k])
+
+    def of(self, check: str, k: int | None = None) -> float:
+        """Effective tolerance of ``check`` for group ``k`` (None: the largest over groups)."""
+        if k is None:
+            f = self.floors.get(check)
+            return max(self.base(check), float(np.max(f)) if f is not None and len(f) else 0.0)
+        return max(self.base(check), self.floor(check, k))
+
+    def vec(self, check: str, n: int) -> np.ndarray:
+        return np.array([self.of(check, k) for k in range(n)])
+
+
 # ---------------------------------------------------------------------------------------
 # report objects
 # ---------------------------------------------------------------------------------------
@@ -151,7 +234,9 @@ class CheckResult:
 
     name : identifier (see the module docstring).  title : what is compared, in words.
     measure : the per-sample residual, e.g. ``|ω − ω_q| / |ω_q|``.
-    tolerance : the residual's limit; ``passed`` is ``max_residual ≤ tolerance``.
+    tolerance : the residual's effective limit, max(base_tolerance, noise floor), the
+        largest over the groups; a group passes when its residual stays within
+        ``group_tolerance[group]``.
     groups : the columns of ``residual``: body names or hinge names.
     residual : shape (n_samples, len(groups)), dimensionless (``hinge_axes``: rad); NaN
         where not evaluated (the first and last samples of the rate checks).
@@ -162,6 +247,9 @@ class CheckResult:
     consequences : failures explained by another check's failure (a bad ω spoils the hinge
         rows of its body); they are not root causes.
     remarks : informational sentences that do not affect the verdict.
+    base_tolerance : the noise-free tolerance (:data:`TOLERANCES`).
+    noise_floor : group → the noise floor estimated from the data (:func:`noise_floors`);
+        empty for noise-free data or ``noise='none'``.
     """
 
     name: str
@@ -177,6 +265,22 @@ class CheckResult:
     info: dict = field(default_factory=dict)
     consequences: list[str] = field(default_factory=list)
     remarks: list[str] = field(default_factory=list)
+    base_tolerance: float | None = None
+    noise_floor: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.base_tolerance is None:
+            self.base_tolerance = self.tolerance
+
+    @property
+    def group_tolerance(self) -> dict[str, float]:
+        """Effective tolerance of each group: max(base_tolerance, its noise floor)."""
+        return {g: max(self.base_tolerance, self.noise_floor.get(g, 0.0)) for g in self.groups}
+
+    @property
+    def raised(self) -> dict[str, float]:
+        """The groups whose tolerance the noise floor raised above the base one."""
+        return {g: v for g, v in self.noise_floor.items() if v > self.base_tolerance}
 
     @property
     def max_residual(self) -> float:
@@ -199,6 +303,8 @@ class CheckResult:
             "measure": self.measure,
             "max_residual": _finite(self.max_residual),
             "tolerance": self.tolerance,
+            "base_tolerance": self.base_tolerance,
+            "noise_floor": {g: _finite(v) for g, v in self.noise_floor.items()},
             "passed": self.passed,
             "failing": list(self.failing),
             "group_max": {g: _finite(v) for g, v in self.group_max.items()},
@@ -231,6 +337,8 @@ class CheckReport:
     source: str
     form: str
     notes: list[str] = field(default_factory=list)
+    noise: str = "none"
+    noise_sigma: dict = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> CheckResult:
         for c in self.checks:
@@ -248,6 +356,7 @@ class CheckReport:
             "robot": self.robot_name,
             "source": self.source,
             "constraint_form": self.form,
+            "noise": self.noise,
             "n_samples": int(len(self.time)),
             "checks": [c.summary() for c in self.checks],
             "diagnoses": list(self.diagnoses),
@@ -361,10 +470,10 @@ def _perm_text(col_names: list[str], perm, signs) -> str:
     return ", ".join(parts)
 
 
-def _known_factor(k: float) -> str | None:
+def _known_factor(k: float, rtol: float = FACTOR_RTOL) -> str | None:
     """Name a fitted scale factor meas/expected: 'deg', 'rad-as-deg', 'ms', 'sign' or None."""
     for ref, name in ((DEG, "deg"), (1.0 / DEG, "rad-as-deg"), (1000.0, "ms"), (-1.0, "sign")):
-        if abs(k / ref - 1.0) <= FACTOR_RTOL:
+        if abs(k / ref - 1.0) <= rtol:
             return name
     return None
 
@@ -411,24 +520,29 @@ def _explain_vector(
     what: str,
     unit: str,
     extra: list[tuple[str, str, np.ndarray]] = (),
+    tol: float = RATE_RTOL,
 ) -> _Explained | None:
     """Find the transform of the expected vector that reproduces body b's measurement.
 
     meas, pred : (n, nb, 3), world.  A : (n, nb, 3, 3).  floor : (n, nb) absolute error bound.
     what : 'angular rates' or 'angular accelerations'.  unit : 'deg/s' or 'deg/s²'.
     extra : (key, sentence, prediction (n, 3)) alternatives tried after the standard ones.
+    tol : the relative residual a hypothesis must reach (body b's effective tolerance).
     """
     m = meas[:, b]
     fb = floor[:, b][:, None]
     name = body_names[b]
+    # on noisy data (tolerance raised) a factor fitted to the record is known to a few %
+    # only; the known factors (57.3, 1/57.3, 1000, −1) stay far apart at NOISY_FACTOR_RTOL
+    frtol = FACTOR_RTOL if tol <= RATE_RTOL else NOISY_FACTOR_RTOL
 
     def ok(p, scale=1.0):
-        return _passes(_rel_rate(m[:, None], p[:, None], abs(scale) * fb), RATE_RTOL)
+        return _passes(_rel_rate(m[:, None], p[:, None], abs(scale) * fb), tol)
 
     # 1. a pure scale factor: units, time base or sign
     k = _scale_fit(m, pred[:, b])
     if math.isfinite(k) and k != 0 and abs(k - 1.0) > FACTOR_RTOL and ok(k * pred[:, b], k):
-        kind = _known_factor(k)
+        kind = _known_factor(k, frtol)
         if kind == "deg":
             return _Explained(
                 "deg",
@@ -465,14 +579,14 @@ def _explain_vector(
     pb = body_from_world(A[:, b], pred[:, b])
     kb = _scale_fit(m, pb)
     if math.isfinite(kb) and kb != 0 and ok(kb * pb, kb):
-        if _known_factor(kb) == "sign" and what == "angular rates":
+        if _known_factor(kb, frtol) == "sign" and what == "angular rates":
             # −Aᵀ·ω_q is exactly what a conjugated quaternion gives (world ↔ body)
             return _Explained(
                 "qconj",
                 _CONJ_TEXT,
             )
         also = ""
-        if _known_factor(kb) == "deg":
+        if _known_factor(kb, frtol) == "deg":
             also = f" and in {unit}"
         elif abs(kb - 1.0) > FACTOR_RTOL:
             also = f", scaled by {kb:.4g}"
@@ -510,12 +624,13 @@ def _explain_vector(
 # ---------------------------------------------------------------------------------------
 # the checks
 # ---------------------------------------------------------------------------------------
-def _check_quaternion_norm(samples) -> tuple[CheckResult, np.ndarray]:
+def _check_quaternion_norm(samples, tol: Tolerances) -> tuple[CheckResult, np.ndarray]:
     q = np.asarray(samples.quaternion, dtype=float)
     nrm = _norm(q)
     dev = np.abs(nrm - 1.0)
     names = list(samples.body_names)
-    failing = [names[b] for b in range(len(names)) if _nanmax(dev[:, b]) > QUAT_NORM_TOL]
+    lim = tol.vec("quaternion_norm", len(names))
+    failing = [names[b] for b in range(len(names)) if _nanmax(dev[:, b]) > lim[b]]
     diag = []
     for b in failing:
         k = names.index(b)
@@ -528,7 +643,7 @@ def _check_quaternion_norm(samples) -> tuple[CheckResult, np.ndarray]:
         "quaternion_norm",
         "quaternion norm, as given",
         "| ‖Λ‖ − 1 |",
-        QUAT_NORM_TOL,
+        tol.of("quaternion_norm"),
         names,
         dev,
         not failing,
@@ -539,7 +654,7 @@ def _check_quaternion_norm(samples) -> tuple[CheckResult, np.ndarray]:
     return res, safe
 
 
-def _omega_from_quaternion(L: np.ndarray, t: np.ndarray):
+def _omega_from_quaternion(L: np.ndarray, t: np.ndarray, step: int = 1):
     """ω_q (n, nb, 3, world), its error bound (n, nb) and A (n, nb, 3, 3) from Λ (n, nb, 4).
 
     ω(i) = 2·G(Λ)·Λ̇ (SPEC §2) with Λ̇ = D_h Λ (central differences, after making the signs
@@ -547,26 +662,30 @@ def _omega_from_quaternion(L: np.ndarray, t: np.ndarray):
     + NOISE_SIGMAS·√6·σ_Λ/Δt (see :data:`TOLERANCES`).
     """
     Lc = make_sign_continuous(L)
-    d1 = _central(Lc, t, 1)
-    d2 = _central(Lc, t, 2)
+    d1 = _central(Lc, t, step)
+    d2 = _central(Lc, t, 2 * step)
     A = rotation_from_quaternion(Lc)
     G = G_from_quaternion(Lc)
     w_b = 2.0 * np.einsum("nbij,nbj->nbi", G, d1)
     w = world_from_body(A, w_b)
     h = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     sigma = _noise_sigma(Lc)
-    floor = 4.0 * _window_max(_norm(d2 - d1)) + NOISE_SIGMAS * math.sqrt(6.0) * sigma[None, :] / h
+    floor = 4.0 * _window_max(_norm(d2 - d1), 2 * step) + NOISE_SIGMAS * math.sqrt(6.0) * sigma[
+        None, :
+    ] / (step * h)
     w[~np.isfinite(floor)] = np.nan
     return w, floor, A
 
 
-def _rate_floor(x: np.ndarray, t: np.ndarray):
+def _rate_floor(x: np.ndarray, t: np.ndarray, step: int = 1):
     """D_h x (n, nb, 3) and its error bound (n, nb) (see :data:`TOLERANCES`)."""
-    d1 = _central(x, t, 1)
-    d2 = _central(x, t, 2)
+    d1 = _central(x, t, step)
+    d2 = _central(x, t, 2 * step)
     h = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     sigma = _noise_sigma(x)
-    floor = 2.0 * _window_max(_norm(d2 - d1)) + NOISE_SIGMAS * math.sqrt(1.5) * sigma[None, :] / h
+    floor = 2.0 * _window_max(_norm(d2 - d1), 2 * step) + NOISE_SIGMAS * math.sqrt(1.5) * sigma[
+        None, :
+    ] / (step * h)
     d1 = np.where(np.isfinite(floor)[..., None], d1, np.nan)
     return d1, floor
 
@@ -576,26 +695,37 @@ def _col_names(body: str, group: str) -> list[str]:
 
 
 def _finish_rate_check(
-    name, title, measure, meas, pred, A, floor, samples, group, what, unit, extra_fn=None
+    name, title, measure, meas, pred, A, floor, samples, group, what, unit, tol, extra_fn=None
 ):
     """The per-body verdict and diagnoses of one rate check."""
     names = list(samples.body_names)
     n = len(samples.time)
     rel = _rel_rate(meas, pred, floor)
     rel = np.where(np.isfinite(floor), rel, np.nan)
-    failing_idx = [b for b in range(len(names)) if not _passes(rel[:, b], RATE_RTOL)]
+    lim = tol.vec(name, len(names))
+    failing_idx = [b for b in range(len(names)) if not _passes(rel[:, b], lim[b])]
     explained: dict[int, _Explained | None] = {}
     for b in failing_idx:
         extra = extra_fn(b) if extra_fn is not None else []
         explained[b] = _explain_vector(
-            b, meas, pred, A, floor, _col_names(names[b], group), names, what, unit, extra
+            b,
+            meas,
+            pred,
+            A,
+            floor,
+            _col_names(names[b], group),
+            names,
+            what,
+            unit,
+            extra,
+            lim[b],
         )
     diag = _group_explanations(explained, names, what)
     res = CheckResult(
         name,
         title,
         measure,
-        RATE_RTOL,
+        tol.of(name),
         names,
         rel,
         not failing_idx,
@@ -646,8 +776,8 @@ def _group_explanations(explained, names, what) -> list[str]:
     return out
 
 
-def _check_omega(samples, L, t):
-    w_q, floor, A = _omega_from_quaternion(L, t)
+def _check_omega(samples, L, t, tol: Tolerances):
+    w_q, floor, A = _omega_from_quaternion(L, t, tol.fd_step)
     meas = np.asarray(samples.omega, dtype=float)
 
     def extra(b):
@@ -665,7 +795,7 @@ def _check_omega(samples, L, t):
                 L[..., [3, 0, 1, 2]],
             ),
         ):
-            w_alt, _, _ = _omega_from_quaternion(Lalt[:, b : b + 1], t)
+            w_alt, _, _ = _omega_from_quaternion(Lalt[:, b : b + 1], t, tol.fd_step)
             alts.append((key, text, w_alt[:, 0]))
         return alts
 
@@ -681,15 +811,16 @@ def _check_omega(samples, L, t):
         "omega",
         "angular rates",
         "deg/s",
+        tol,
         extra,
     )
     res.info["omega_q"] = w_q
     return res, w_q, A
 
 
-def _check_omegadot(samples, w_ref, A, t):
+def _check_omegadot(samples, w_ref, A, t, tol: Tolerances):
     meas = np.asarray(samples.omegadot, dtype=float)
-    wd, floor = _rate_floor(w_ref, t)
+    wd, floor = _rate_floor(w_ref, t, tol.fd_step)
     return _finish_rate_check(
         "omegadot_rate",
         "angular acceleration ω̇ against the rate of ω",
@@ -702,10 +833,11 @@ def _check_omegadot(samples, w_ref, A, t):
         "omegadot",
         "angular accelerations",
         "deg/s²",
+        tol,
     )
 
 
-def _check_hinge_axes(robot, A) -> CheckResult:
+def _check_hinge_axes(robot, A, tol: Tolerances) -> CheckResult:
     n = A.shape[0]
     nh = len(robot.joints)
     dist = np.zeros((n, nh))
@@ -718,12 +850,13 @@ def _check_hinge_axes(robot, A) -> CheckResult:
         uc = world_from_body(A[:, jt.child_index], jt.axis_child)
         dist[:, j] = _norm(up - uc)
     names = [jt.name for jt in robot.joints]
-    failing = [names[j] for j in range(nh) if _nanmax(dist[:, j]) > AXIS_TOL]
+    lim = tol.vec("hinge_axes", nh)
+    failing = [names[j] for j in range(nh) if _nanmax(dist[:, j]) > lim[j]]
     return CheckResult(
         "hinge_axes",
         "hinge axes through the parent and through the child coincide",
         "|A_p·s_p − A_c·s_c| (rad)",
-        AXIS_TOL,
+        tol.of("hinge_axes"),
         names,
         dist,
         not failing,
@@ -850,7 +983,9 @@ def _fit_side(robot, j, side: str, ht: _HingeTerms) -> _SideFit:
     return _SideFit(name, "outer", ht.Cp, x, det, ht.rel(Cp=x))
 
 
-def _check_hinges(robot, state, form, bad_bodies: set[int], samples, bad_axes: set[str]):
+def _check_hinges(
+    robot, state, form, bad_bodies: set[int], samples, bad_axes: set[str], tol: Tolerances
+):
     """hinge_points and hinge_rotation checks with their diagnoses."""
     r, scale = _hinge_rows(robot, state, form)
     nh = len(robot.joints)
@@ -861,13 +996,15 @@ def _check_hinges(robot, state, form, bad_bodies: set[int], samples, bad_axes: s
         pos[:, j] = _group_rel(r, scale, slice(6 * j, 6 * j + 3))
         rot[:, j] = _group_rel(r, scale, slice(6 * j + 3, 6 * j + 5))
     names = [jt.name for jt in robot.joints]
-    fail_pos = [j for j in range(nh) if _nanmax(pos[:, j]) > HINGE_RTOL]
-    fail_rot = [j for j in range(nh) if _nanmax(rot[:, j]) > HINGE_RTOL]
+    lim_pos = tol.vec("hinge_points", nh)
+    lim_rot = tol.vec("hinge_rotation", nh)
+    fail_pos = [j for j in range(nh) if _nanmax(pos[:, j]) > lim_pos[j]]
+    fail_rot = [j for j in range(nh) if _nanmax(rot[:, j]) > lim_rot[j]]
     pos_check = CheckResult(
         "hinge_points",
         "hinge-point accelerations from both bodies agree (position rows of Φ_q·q̈ = ζ)",
         "‖rows x,y,z of Φ_q·q̈ − ζ‖ / sum of term magnitudes",
-        HINGE_RTOL,
+        tol.of("hinge_points"),
         names,
         pos,
         not fail_pos,
@@ -877,7 +1014,7 @@ def _check_hinges(robot, state, form, bad_bodies: set[int], samples, bad_axes: s
         "hinge_rotation",
         "relative angular acceleration about the hinge axis (rotation rows of Φ_q·q̈ = ζ)",
         "‖rows rot1,rot2 of Φ_q·q̈ − ζ‖ / sum of term magnitudes",
-        HINGE_RTOL,
+        tol.of("hinge_rotation"),
         names,
         rot,
         not fail_rot,
@@ -885,7 +1022,15 @@ def _check_hinges(robot, state, form, bad_bodies: set[int], samples, bad_axes: s
     )
     K = _kin_K(samples.omega, samples.omegadot)
     pos_check.diagnoses, pos_check.consequences, pos_check.info = _diagnose_hinge_points(
-        robot, fail_pos, bad_bodies, state.A, K, np.asarray(samples.acc, float)
+        robot,
+        fail_pos,
+        bad_bodies,
+        state.A,
+        K,
+        np.asarray(samples.acc, float),
+        tol=lim_pos,
+        floor=np.array([tol.floor("hinge_points", j) for j in range(nh)]),
+        acc_tol=max(tol.rate, tol.of("hinge_points")),
     )
     rot_check.diagnoses, rot_check.consequences = _diagnose_hinge_rotation(
         robot, fail_rot, bad_bodies, state, samples, bad_axes
@@ -905,14 +1050,19 @@ def _point_text(f: _SideFit) -> str:
     return f"{f.hinge} at ({shown}) m (config {_vec(f.config, 6)})"
 
 
-def _diagnose_hinge_points(robot, fail, bad_bodies, A, K, acc, tol: float = HINGE_RTOL):
+def _diagnose_hinge_points(
+    robot, fail, bad_bodies, A, K, acc, tol=HINGE_RTOL, floor=None, acc_tol: float = RATE_RTOL
+):
     """Root causes and consequences for the failing hinges of ``hinge_points``.
 
     A failing hinge next to a body that failed a kinematic check is its consequence.  The
     rest are tested against: one length unit factor (mm) for all of them, and for each
     body, its own hinge points refitted alone (the other bodies' kept): a body whose refit
     makes its failing hinges pass is named, with the fitted points and length.  ``tol``:
-    the residual a hypothesis must reach (also capped at 1 % of the hinge's own residual).
+    the residual a hypothesis must reach, a scalar or per hinge (also capped at 1 % of the
+    hinge's own residual, but never below the hinge's noise floor ``floor`` (nh,): noisy
+    data cannot fit better than their noise).  ``acc_tol``: that of the centroid
+    acceleration hypotheses.
     """
     diag: list[str] = []
     cons: list[str] = []
@@ -933,7 +1083,9 @@ def _diagnose_hinge_points(robot, fail, bad_bodies, A, K, acc, tol: float = HING
     if not geo:
         return diag, cons, info
     terms = {j: _hinge_terms(robot, j, A, K, acc) for j in geo}
-    limit = {j: min(tol, 0.01 * terms[j].rel()) for j in geo}
+    tol_j = np.broadcast_to(np.asarray(tol, float), (len(robot.joints),))
+    floor_j = np.zeros(len(robot.joints)) if floor is None else np.asarray(floor, float)
+    limit = {j: min(tol_j[j], max(0.01 * terms[j].rel(), floor_j[j])) for j in geo}
     ks = {j: terms[j].scale_fit() for j in geo}
     info["scale"] = {robot.joints[j].name: ks[j] for j in geo}
     scaled_ok = all(math.isfinite(ks[j]) and terms[j].rel(k=ks[j]) <= limit[j] for j in geo)
@@ -1016,7 +1168,7 @@ def _diagnose_hinge_points(robot, fail, bad_bodies, A, K, acc, tol: float = HING
         a_p = acc[:, robot.joints[b].parent_index] if ht.Bp is not None else 0.0
         pred = a_p + np.einsum("nij,j->ni", ht.Bp, ht.Cp) if ht.Bp is not None else 0.0 * a_p
         pred = pred - np.einsum("nij,j->ni", ht.Bc, ht.Cc)
-        text = _explain_acc(b, acc[:, b], pred, A[:, b], _col_names(names[b], "acc"))
+        text = _explain_acc(b, acc[:, b], pred, A[:, b], _col_names(names[b], "acc"), acc_tol)
         if text is not None:
             hn = ", ".join(robot.joints[k].name for k in sorted(adj))
             diag.append(
@@ -1036,7 +1188,7 @@ def _diagnose_hinge_points(robot, fail, bad_bodies, A, K, acc, tol: float = HING
     return diag, cons, info
 
 
-def _explain_acc(b, meas, pred, A_b, col_names) -> str | None:
+def _explain_acc(b, meas, pred, A_b, col_names, tol: float = RATE_RTOL) -> str | None:
     """The transform of the predicted centroid acceleration (n, 3) that gives ``meas``.
 
     Tried: signed permutations of the world components, body components, one factor.
@@ -1046,7 +1198,7 @@ def _explain_acc(b, meas, pred, A_b, col_names) -> str | None:
 
     def ok(p):
         res = _norm(meas - p)
-        return _passes(np.where(scale > 0, res / scale, 0.0), RATE_RTOL)
+        return _passes(np.where(scale > 0, res / scale, 0.0), tol)
 
     for perm, signs in _SIGNED_PERMS:
         if ok(pred[:, list(perm)] * np.asarray(signs)):
@@ -1209,27 +1361,31 @@ def _mass_fit(x, y, s):
     return m, rel
 
 
-def _force_verdict(m, rel) -> np.ndarray:
-    """(nb,) bool: the force balance holds (residual within tolerance, mass positive)."""
-    ok_res = np.array([_passes(rel[:, b], BALANCE_RTOL) for b in range(rel.shape[1])])
+def _force_verdict(m, rel, lim) -> np.ndarray:
+    """(nb,) bool: the force balance holds (residual within tolerance ``lim`` (nb,), mass
+    positive)."""
+    ok_res = np.array([_passes(rel[:, b], lim[b]) for b in range(rel.shape[1])])
     ok_sign = ~(np.isfinite(m) & (m <= 0))
     return ok_res & ok_sign
 
 
-def _check_force(robot, samples, A, bad_kin: set[int], acc_unit: str | None) -> CheckResult:
+def _check_force(
+    robot, samples, A, bad_kin: set[int], acc_unit: str | None, tol: Tolerances
+) -> CheckResult:
     """``force_balance``; ``bad_kin``: bodies whose ω, ω̇ or acceleration failed above."""
     names = robot.body_names
     force = np.asarray(samples.force, float)
     x = np.asarray(samples.acc, float) - np.asarray(robot.gravity, float)
     y, s = _force_sums(robot, force)
     m, rel = _mass_fit(x, y, s)
-    ok = _force_verdict(m, rel)
+    lim = tol.vec("force_balance", len(names))
+    ok = _force_verdict(m, rel, lim)
     failing = [b for b in range(len(names)) if not ok[b]]
     chk = CheckResult(
         "force_balance",
         "net hinge force parallel to a − g, one positive mass per body (fitted)",
         "|F_i − Σ F_k − m̂·(a − g)| / sum of term magnitudes",
-        BALANCE_RTOL,
+        tol.of("force_balance"),
         list(names),
         rel,
         not failing,
@@ -1247,11 +1403,11 @@ def _check_force(robot, samples, A, bad_kin: set[int], acc_unit: str | None) -> 
                         "in kN or mN?)"
                     )
         return chk
-    _diagnose_force(chk, robot, samples, x, force, m, failing, bad_kin, acc_unit)
+    _diagnose_force(chk, robot, samples, x, force, m, failing, bad_kin, acc_unit, lim)
     return chk
 
 
-def _diagnose_force(chk, robot, samples, x, force, m, failing, bad_kin, acc_unit) -> None:
+def _diagnose_force(chk, robot, samples, x, force, m, failing, bad_kin, acc_unit, lim) -> None:
     names = robot.body_names
     nb = len(names)
     fail_names = ", ".join(names[k] for k in failing)
@@ -1259,7 +1415,7 @@ def _diagnose_force(chk, robot, samples, x, force, m, failing, bad_kin, acc_unit
     def all_ok(F, xx=x):
         y, s = _force_sums(robot, F)
         mm, rr = _mass_fit(xx, y, s)
-        return bool(np.all(_force_verdict(mm, rr)))
+        return bool(np.all(_force_verdict(mm, rr, lim)))
 
     # the accelerations, already blamed by hinge_points for their length unit
     if acc_unit == "data-mm":
@@ -1339,7 +1495,9 @@ def _inertia_fit(W, t, s):
     return J, rel, rank
 
 
-def _check_moment(robot, samples, A, omega_b, omegadot_b, upstream: set[int]) -> CheckResult:
+def _check_moment(
+    robot, samples, A, omega_b, omegadot_b, upstream: set[int], tol: Tolerances
+) -> CheckResult:
     names = robot.body_names
     force = np.asarray(samples.force, float)
     moment = np.asarray(samples.moment, float)
@@ -1348,14 +1506,13 @@ def _check_moment(robot, samples, A, omega_b, omegadot_b, upstream: set[int]) ->
     J, rel, rank = _inertia_fit(W, t, s)
     n = len(samples.time)
     checkable = 3 * n > rank
-    failing = [
-        b for b in range(len(names)) if checkable[b] and not _passes(rel[:, b], BALANCE_RTOL)
-    ]
+    lim = tol.vec("moment_balance", len(names))
+    failing = [b for b in range(len(names)) if checkable[b] and not _passes(rel[:, b], lim[b])]
     chk = CheckResult(
         "moment_balance",
         "hinge moments balance J·ω̇ + ω × J·ω, principal inertias fitted",
         "|t_i − W_i·Ĵ_i| / sum of term magnitudes",
-        BALANCE_RTOL,
+        tol.of("moment_balance"),
         list(names),
         rel,
         not failing,
@@ -1378,7 +1535,7 @@ def _check_moment(robot, samples, A, omega_b, omegadot_b, upstream: set[int]) ->
     def all_ok(M):
         tt, ss = _moment_sums(robot, A, force, M)
         _, rr, _ = _inertia_fit(W, tt, ss)
-        return all(_passes(rr[:, b], BALANCE_RTOL) for b in range(len(names)))
+        return all(_passes(rr[:, b], lim[b]) for b in range(len(names)))
 
     c_ii = world_from_body(A, np.stack([j.point_child for j in robot.joints]))
     if all_ok(moment - np.cross(c_ii, force)):
@@ -1407,7 +1564,7 @@ def _check_moment(robot, samples, A, omega_b, omegadot_b, upstream: set[int]) ->
                 f"{names[b]} moments look like body components (the wide CSV wants world "
                 "components)"
             )
-        elif fits and geo_rel <= BALANCE_RTOL:
+        elif fits and geo_rel <= lim[b]:
             chk.diagnoses.append(
                 f"{names[b]} hinge points do not match the data (its moment balance fails, "
                 f"and holds with {names[b]}'s hinge points fitted along with its inertias). "
@@ -1473,7 +1630,131 @@ def _moment_geometry_fit(robot, b, A, W, force, moment):
 _OMEGA_FINE = ("ms", "qconj", "qorder")
 
 
-def check_data(robot, samples, form: str = "dot") -> CheckReport:
+def _sigma_of_difference(a: np.ndarray, order: int, gain: float) -> np.ndarray:
+    """Robust white-noise σ per channel from the ``order``-th difference along time (the
+    method of :func:`sixdof_id.noise.estimate_noise`: MAD, outliers out, RMS/√gain)."""
+    from .noise import MAD_TO_SIGMA, OUTLIER_K
+
+    d = np.diff(a, order, axis=0)
+    d = d - np.median(d, axis=0)
+    s_mad = MAD_TO_SIGMA * np.median(np.abs(d), axis=0)
+    inlier = np.abs(d) <= OUTLIER_K * s_mad
+    ms = np.sum(np.where(inlier, d**2, 0.0), axis=0) / np.maximum(inlier.sum(axis=0), 1)
+    return np.sqrt(ms / gain)
+
+
+def data_noise(samples) -> dict:
+    """The white-noise σ of every channel, group → (nb, k), estimated from the data.
+
+    :func:`sixdof_id.noise.estimate_noise` (third differences, Δ³/√20) and the same robust
+    estimate from fifth differences (Δ⁵/√252): both are unbiased for white noise, but a
+    smooth signal sampled at rate 1/h adds ≈ (2πfh)³ of itself to the first and
+    (2πfh)⁵ to the second, so the smaller of the two is taken.  On noise-free simulated
+    data (1 kHz) Δ³ alone reads 2e-6 of the RMS, the minimum 1e-9; on noisy data the two
+    agree within a few %.
+    """
+    from .noise import estimate_noise
+
+    s3 = estimate_noise(samples)
+    out = {}
+    for g in GROUPS:
+        a = np.asarray(getattr(samples, g), dtype=float)
+        if g == "quaternion":
+            a = make_sign_continuous(a)
+        out[g] = np.minimum(s3[g], _sigma_of_difference(a, 5, _DIFF5_GAIN))
+    return out
+
+
+def _relative_noise(sigma: dict, samples) -> dict[str, float]:
+    """Group → its largest σ over the group's largest channel RMS."""
+    from .noise import channel_rms
+
+    rms = channel_rms(samples)
+    return {g: float(np.max(sigma[g])) / max(float(np.max(rms[g])), 1e-300) for g in GROUPS}
+
+
+def _perturbed(samples, sigma: dict, seed: int):
+    """A copy of ``samples`` plus independent Gaussian noise of the per-channel ``sigma``;
+    the quaternions keep their norms (noise on Λ is a rotation error)."""
+    rng = np.random.default_rng(seed)
+    s = samples.take(np.arange(samples.n_samples))
+    for g in GROUPS:
+        a = np.asarray(getattr(s, g), dtype=float)
+        b = a + rng.standard_normal(a.shape) * np.asarray(sigma[g], float)[None]
+        if g == "quaternion":
+            nb = np.linalg.norm(b, axis=-1, keepdims=True)
+            b = b / np.where(nb > 0, nb, 1.0) * np.linalg.norm(a, axis=-1, keepdims=True)
+        setattr(s, g, b)
+    return s
+
+
+#: candidate steps (samples) of the rate checks' central differences on noisy data
+_FD_STEPS = (1, 2, 3, 4, 6, 8, 12, 16)
+
+
+def _fd_step(samples) -> int:
+    """The step of the rate checks' central differences with the smallest error bound.
+
+    On noisy data the bound of ω_q (and of Dω) is dominated by the differenced noise,
+    ∝ σ/(k·h), against a truncation error ∝ (k·h)²: the step k with the smallest median
+    bound over the record (largest over the bodies) is taken, among those that leave ≥ 5
+    evaluated samples.
+    """
+    t = np.asarray(samples.time, dtype=float)
+    n = len(t)
+    L = np.asarray(samples.quaternion, dtype=float)
+    L = L / np.linalg.norm(L, axis=-1, keepdims=True)
+    omega = np.asarray(samples.omega, dtype=float)
+    best, best_k = math.inf, 1
+    for k in _FD_STEPS:
+        if n < 4 * k + MIN_FD_SAMPLES:
+            break
+        _, f1, _ = _omega_from_quaternion(L, t, k)
+        _, f2 = _rate_floor(omega, t, k)
+        w = np.maximum(_norm(omega), 1e-300)
+        score = max(
+            float(np.max(np.nanmedian(f1 / w, axis=0))), float(np.max(np.nanmedian(f2, axis=0)))
+        )
+        if score < best:
+            best, best_k = score, k
+    return best_k
+
+
+def noise_floors(
+    robot, samples, form: str = "dot", sigma: dict | None = None, seed: int = NOISE_SEED
+) -> dict[str, np.ndarray]:
+    """Noise floor of every check per group, check name → (n_groups,), by a parametric
+    bootstrap.
+
+    An independent draw of the data's own per-channel noise σ (``sigma``, default
+    :func:`data_noise`; seeded, so deterministic) is added to the samples, the residuals of
+    every check are computed again (with no tolerance, so no hypothesis is tested), and a
+    group's floor is NOISE_FLOOR_K × max over the samples of |r(perturbed) − r(original)|.
+    For noise small against the signal the change is linear in the noise, so it is
+    distributed like the noise's own contribution to the residuals; its maximum over the
+    record is already an extreme value (≈ 3.5σ of the residual's noise for 10³ samples).
+    The factor k = 3 covers a different maximum of the actual realization (the scatter of
+    the maximum of 500–2000 samples is ~10 %), the norms in the residuals (|x + e| − |x|
+    underestimates |e| where the residual is mostly noise: observed ratios up to 1.5 on
+    the simulated robot), and σ estimated to within a few %, leaving a margin ≥ 2; planted
+    faults (units, frames, swapped columns, lengths off by 10 %) stay 1.5–50× above it at
+    1 % noise.
+    """
+    if sigma is None:
+        sigma = data_noise(samples)
+    unl = Tolerances.unlimited()
+    unl.fd_step = _fd_step(samples)
+    r0 = _run_checks(robot, samples, form, unl)
+    r1 = _run_checks(robot, _perturbed(samples, sigma, seed), form, unl)
+    out = {}
+    for c0, c1 in zip(r0.checks, r1.checks, strict=True):
+        d = np.abs(np.asarray(c1.residual, float) - np.asarray(c0.residual, float))
+        d = np.where(np.isfinite(d), d, 0.0)
+        out[c0.name] = NOISE_FLOOR_K * (d.max(axis=0) if d.size else np.zeros(len(c0.groups)))
+    return out
+
+
+def check_data(robot, samples, form: str = "dot", noise: str = "auto") -> CheckReport:
     """Check measured ``samples`` against ``robot``'s model, without its parameters.
 
     Parameters
@@ -1483,6 +1764,10 @@ def check_data(robot, samples, form: str = "dot") -> CheckReport:
     samples : :class:`~sixdof_id.samples.Samples`, SI units, world components; arrays
         shaped (n_samples, n_bodies, …) in ``robot.bodies`` order.
     form : rotation-constraint form of Φ ('dot' or 'paper', SPEC §4).
+    noise : 'auto' (default): estimate the channel noise from the data (:func:`data_noise`);
+        where some group's σ exceeds NOISE_DETECT_REL of its RMS, every check's tolerance
+        per group becomes max(base, noise floor) with the floors of :func:`noise_floors`.
+        'none': the base tolerances only (noise-free data).
 
     Returns
     -------
@@ -1490,19 +1775,49 @@ def check_data(robot, samples, form: str = "dot") -> CheckReport:
 
     Raises ValueError where the samples' bodies are not the robot's.
     """
-    from .multipliers import data_check
-    from .solve import DATA_RESIDUAL_RTOL
-
+    if noise not in ("auto", "none"):
+        raise ValueError(f"noise must be 'auto' or 'none', got {noise!r}")
     if list(samples.body_names) != robot.body_names:
         raise ValueError(
             f"Expected samples of bodies {robot.body_names}, got {list(samples.body_names)}"
         )
+    tol = Tolerances()
+    sigma: dict = {}
+    extra_notes = []
+    mode = "none"
+    if noise == "auto" and samples.n_samples >= 8:
+        sigma = data_noise(samples)
+        level = _relative_noise(sigma, samples)
+        if max(level.values()) > NOISE_DETECT_REL:
+            mode = "auto"
+            tol.fd_step = _fd_step(samples)
+            tol.floors = noise_floors(robot, samples, form, sigma)
+            extra_notes.append(
+                "noise estimated from the data (σ/RMS, largest channel of each group): "
+                + ", ".join(f"{g} {v:.2g}" for g, v in level.items())
+                + f"; tolerances calibrated to it by a seeded parametric bootstrap (noise "
+                f"floor = {NOISE_FLOOR_K:g} × the largest change of each residual under an "
+                "independent draw of that noise)"
+                + (f"; rates differenced over ±{tol.fd_step} samples" if tol.fd_step > 1 else "")
+            )
+        else:
+            mode = "clean"
+    rep = _run_checks(robot, samples, form, tol)
+    rep.noise, rep.noise_sigma = mode, sigma
+    rep.notes += extra_notes
+    return rep
+
+
+def _run_checks(robot, samples, form: str, tol: Tolerances) -> CheckReport:
+    """The nine checks of :func:`check_data` with the tolerances ``tol``."""
+    from .multipliers import data_check
+
     t = np.asarray(samples.time, dtype=float)
     names = robot.body_names
     idx = {b: i for i, b in enumerate(names)}
     notes = list(samples.notes)
 
-    qn, L = _check_quaternion_norm(samples)
+    qn, L = _check_quaternion_norm(samples, tol)
     if len(t) > 1:
         flips = np.sum(np.sum(L[1:] * L[:-1], axis=-1) < 0, axis=0)
         for b, k in enumerate(flips):
@@ -1512,12 +1827,12 @@ def check_data(robot, samples, form: str = "dot") -> CheckReport:
                     "same rotation); made continuous before differencing"
                 )
 
-    om, w_q, A = _check_omega(samples, L, t)
+    om, w_q, A = _check_omega(samples, L, t, tol)
     expl = om.info["explained"]
     omega = np.asarray(samples.omega, float)
     fine = np.array([b not in om.failing or expl.get(b) in _OMEGA_FINE for b in names])
     w_ref = np.where(fine[None, :, None], omega, w_q)
-    od = _check_omegadot(samples, w_ref, A, t)
+    od = _check_omegadot(samples, w_ref, A, t, tol)
     if om.failing and od.passed:
         om.remarks.append(
             "the angular accelerations agree with the rate of the quaternions: only the "
@@ -1529,7 +1844,7 @@ def check_data(robot, samples, form: str = "dot") -> CheckReport:
     }
     bad_kin = bad_q | {idx[b] for b in om.failing} | {idx[b] for b in od.failing}
 
-    ax = _check_hinge_axes(robot, A)
+    ax = _check_hinge_axes(robot, A, tol)
     _diagnose_axes(
         robot, ax, bad_q, {idx[b] for b in om.failing if expl.get(b) not in _OMEGA_FINE}, A, omega
     )
@@ -1541,10 +1856,10 @@ def check_data(robot, samples, form: str = "dot") -> CheckReport:
         "data_check",
         "Φ_q·q̈ = ζ, the bottom rows of Eq. (66), as `solve` reports it",
         "‖Φ_q·q̈ − ζ‖ / (‖Φ_q‖·‖q̈‖ + ‖ζ‖)",
-        DATA_RESIDUAL_RTOL,
+        tol.of("data_check"),
         ["all"],
         dc.rel_residual[:, None],
-        bool(np.all(dc.rel_residual <= DATA_RESIDUAL_RTOL)),
+        bool(np.all(dc.rel_residual <= tol.of("data_check"))),
         info={"abs_residual": dc.abs_residual, "rows": rows},
     )
     if dchk.passed is False:
@@ -1559,7 +1874,7 @@ def check_data(robot, samples, form: str = "dot") -> CheckReport:
             + "; the per-hinge checks below locate the cause"
         )
 
-    hp, hr = _check_hinges(robot, state, form, bad_kin, samples, set(ax.failing))
+    hp, hr = _check_hinges(robot, state, form, bad_kin, samples, set(ax.failing), tol)
     hinge_bodies = {
         b
         for jt in robot.joints
@@ -1568,7 +1883,7 @@ def check_data(robot, samples, form: str = "dot") -> CheckReport:
         if b >= 0
     }
     acc_bad = {idx[b] for b in hp.info.get("acc_bad_names", [])}
-    fb = _check_force(robot, samples, A, bad_kin | acc_bad, hp.info.get("length_unit"))
+    fb = _check_force(robot, samples, A, bad_kin | acc_bad, hp.info.get("length_unit"), tol)
     mb = _check_moment(
         robot,
         samples,
@@ -1576,10 +1891,16 @@ def check_data(robot, samples, form: str = "dot") -> CheckReport:
         state.omega_b,
         state.omegadot_b,
         bad_kin | hinge_bodies | {idx[b] for b in fb.failing},
+        tol,
     )
     notes += fb.remarks
 
     checks = [qn, om, od, ax, dchk, hp, hr, fb, mb]
+    for c in checks:
+        c.base_tolerance = tol.base(c.name)
+        f = tol.floors.get(c.name)
+        if f is not None:
+            c.noise_floor = {g: float(f[k]) for k, g in enumerate(c.groups)}
     if dchk.passed is False and all(c.passed is not False for c in checks if c is not dchk):
         # only the (stricter, globally normalized) data check fails: locate the hinges that
         # dominate it and test the geometry hypotheses on them
@@ -1588,7 +1909,15 @@ def check_data(robot, samples, form: str = "dot") -> CheckReport:
         dominant = [j for j, jt in enumerate(robot.joints) if top[jt.name] >= 0.1 * worst]
         K = _kin_K(samples.omega, samples.omegadot)
         diag, _, _ = _diagnose_hinge_points(
-            robot, dominant, set(), state.A, K, np.asarray(samples.acc, float), tol=worst
+            robot,
+            dominant,
+            set(),
+            state.A,
+            K,
+            np.asarray(samples.acc, float),
+            tol=worst,
+            floor=[tol.floor("hinge_points", j) for j in range(len(robot.joints))],
+            acc_tol=max(tol.rate, tol.of("hinge_points")),
         )
         dchk.diagnoses = [
             d.replace(" fail;", " dominate the residual;").replace(
@@ -1643,6 +1972,13 @@ def render_check(rep: CheckReport, *, width: int = 100) -> str:
         )
         if c.skipped:
             lines.append(f"      skipped: {c.skipped}")
+        if c.raised:
+            lines += wrap(
+                f"tolerance raised from {c.base_tolerance:.0e} to the noise floor estimated "
+                "from the data: " + ", ".join(f"{g} {v:.2g}" for g, v in c.raised.items()),
+                "      ",
+                "        ",
+            )
         if c.failing and c.groups != ["all"]:
             gm = c.group_max
             lines += wrap(

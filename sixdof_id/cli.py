@@ -452,13 +452,23 @@ def simulate(config, output, duration, rate, motion, seed, amplitude, accelerati
 @click.option(
     "--constraints", "form", type=click.Choice(["dot", "paper"]), default="dot", show_default=True
 )
-def check(config, data, form):
-    """Data-versus-model consistency report (SPEC §6, data check); exit 1 if inconsistent."""
+@click.option(
+    "--noise",
+    "noise",
+    type=click.Choice(["auto", "none"]),
+    default="auto",
+    show_default=True,
+    help="auto: estimate the channel noise from the data and raise each tolerance to the "
+    "noise floor it implies (seeded bootstrap); none: the noise-free tolerances.",
+)
+def check(config, data, form, noise):
+    """Data-versus-model consistency report (SPEC §6, data check); exit 1 if inconsistent
+    after the noise-aware tolerances."""
     from .checks import check_data, render_check
 
     robot = _load_robot(config)
     samples = _load_data(data, robot)
-    rep = _run(check_data, robot, samples, form=form)
+    rep = _run(check_data, robot, samples, form=form, noise=noise)
     click.echo(render_check(rep), nl=False)
     if not rep.ok:
         sys.exit(EXIT_EXPECT_FAILED)

@@ -28,6 +28,7 @@ from sixdof_id.checks import (
 from sixdof_id.cli import main
 from sixdof_id.io.load import load_samples
 from sixdof_id.model import load_robot, robot_from_dict
+from sixdof_id.noise import add_noise
 from sixdof_id.quaternion import body_from_world, rotation_from_quaternion, world_from_body
 
 DURATION = 1.0
@@ -446,3 +447,93 @@ def test_cli_check(clean, raw_config, tmp_path):
     res = runner.invoke(main, ["check", str(bad), str(data)])
     assert res.exit_code == 1
     assert "B3 hinge points do not match the data" in res.output
+
+
+# ---------------------------------------------------------------------------------------
+# noise-aware tolerances (parametric bootstrap of the noise floors)
+# ---------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def noisy(clean):
+    """1 % white noise on every channel (σ = 0.01 × channel RMS), seeded."""
+    return add_noise(clean, 1e-2, seed=5)
+
+
+def test_clean_data_raise_no_floor(robot, clean):
+    rep = check_data(robot, clean)
+    assert rep.noise == "clean"
+    assert all(not c.noise_floor and c.tolerance == c.base_tolerance for c in rep.checks)
+    assert verdicts(rep) == verdicts(check_data(robot, clean, noise="none"))
+    assert "raised" not in render_check(rep)
+
+
+@pytest.mark.parametrize("rel", [1e-4, 1e-2])
+def test_noisy_clean_data_pass(robot, clean, rel):
+    s = add_noise(clean, rel, seed=5)
+    assert not check_data(robot, s, noise="none").ok  # noise-naive: fails
+    rep = check_data(robot, s)
+    assert rep.ok, render_check(rep)
+    assert rep.noise == "auto"
+    hp = rep["hinge_points"]
+    assert hp.tolerance > hp.base_tolerance == HINGE_RTOL
+    assert set(hp.noise_floor) == {j.name for j in robot.joints}
+    assert "tolerance raised from" in render_check(rep)
+    d = json.loads(json.dumps(rep.to_dict()))
+    assert d["noise"] == "auto" and d["checks"][5]["noise_floor"]
+
+
+def test_noise_floors_are_deterministic(robot, noisy):
+    a, b = check_data(robot, noisy), check_data(robot, noisy)
+    assert [c.noise_floor for c in a.checks] == [c.noise_floor for c in b.checks]
+
+
+def test_noisy_rates_in_degrees(robot, noisy):
+    s = copy_of(noisy)
+    s.omega *= 180.0 / math.pi
+    s.omegadot *= 180.0 / math.pi
+    rep = check_data(robot, s)
+    assert not rep.ok
+    assert rep["omega_rate"].failing == robot.body_names
+    assert rep.diagnoses[0].startswith("angular rates look like deg/s (all bodies")
+
+
+def test_noisy_wrong_link_length(noisy, raw_config):
+    raw = copy.deepcopy(raw_config)
+    raw["bodies"][2]["length"] = 1.0
+    rep = check_data(robot_from_dict(raw), noisy)
+    assert not rep.ok
+    assert rep["hinge_points"].failing == ["O3", "O4"]
+    assert rep.diagnoses[0].startswith("B3 hinge points do not match the data")
+    assert "B3's length looks like 1.2" in rep.diagnoses[0]
+    assert len(rep.diagnoses) == 1
+
+
+def test_noisy_swapped_angular_velocity_columns(robot, noisy):
+    s = copy_of(noisy)
+    s.omega[:, 3, [0, 1]] = s.omega[:, 3, [1, 0]]
+    rep = check_data(robot, s)
+    assert not rep.ok
+    assert rep["omega_rate"].failing == ["B4"]
+    assert rep.diagnoses == [
+        "B4 angular velocity does not match its quaternion rate (columns swapped or wrong "
+        "frame?): B4.WX and B4.WY look swapped"
+    ]
+
+
+def test_noisy_sign_flip_passes(robot, noisy):
+    s = copy_of(noisy)
+    s.quaternion[250:, 2] *= -1.0
+    rep = check_data(robot, s)
+    assert rep.ok, render_check(rep)
+    assert any("B3: 1 quaternion sign flip" in n for n in rep.notes)
+
+
+def test_cli_check_noise_option(noisy, raw_config, tmp_path):
+    data = tmp_path / "noisy.csv"
+    sim.write_wide_csv(noisy, data)
+    good = write_config(tmp_path, raw_config, "good.yaml")
+    runner = CliRunner()
+    res = runner.invoke(main, ["check", str(good), str(data)])
+    assert res.exit_code == 0, res.output
+    assert "noise floor estimated from the data" in res.output
+    res = runner.invoke(main, ["check", str(good), str(data), "--noise", "none"])
+    assert res.exit_code == 1
