@@ -722,33 +722,43 @@ def _regressors_samples(i0, i1, hv, g, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM, x
 
 
 @_njit()
+def _body_row(i, b, A, hv, g0, g1, g2, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM):
+    """The regression rows of body b at sample i (SPEC §6), shared by :func:`regressors`
+    and :func:`normal_statistics`: x = a − g (world), y = F_b − Σ F_k (world), the
+    rotation right side t (body) and ω(i), ω̇(i) (body), as 15 scalars.  Fills A[b]."""
+    _rot(L, i, b, A)
+    x0, x1, x2 = ACC[i, b, 0] - g0, ACC[i, b, 1] - g1, ACC[i, b, 2] - g2
+    F0, F1, F2 = FRC[i, b, 0], FRC[i, b, 1], FRC[i, b, 2]
+    c0, c1, c2 = _mv(A, b, hv[b, 1, 0], hv[b, 1, 1], hv[b, 1, 2])
+    z0, z1, z2 = _cross(c0, c1, c2, F0, F1, F2)
+    tw0, tw1, tw2 = MOM[i, b, 0] + z0, MOM[i, b, 1] + z1, MOM[i, b, 2] + z2
+    y0, y1, y2 = F0, F1, F2
+    for q in range(kid_ptr[b], kid_ptr[b + 1]):
+        k = kid[q]
+        G0, G1, G2 = FRC[i, k, 0], FRC[i, k, 1], FRC[i, k, 2]
+        y0, y1, y2 = y0 - G0, y1 - G1, y2 - G2
+        c0, c1, c2 = _mv(A, b, hv[k, 2, 0], hv[k, 2, 1], hv[k, 2, 2])
+        z0, z1, z2 = _cross(c0, c1, c2, G0, G1, G2)
+        tw0 -= MOM[i, k, 0] + z0
+        tw1 -= MOM[i, k, 1] + z1
+        tw2 -= MOM[i, k, 2] + z2
+    t0, t1, t2 = _mtv(A, b, tw0, tw1, tw2)
+    e0, e1, e2 = _mtv(A, b, Wm[i, b, 0], Wm[i, b, 1], Wm[i, b, 2])
+    d0, d1, d2 = _mtv(A, b, Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2])
+    return x0, x1, x2, y0, y1, y2, t0, t1, t2, e0, e1, e2, d0, d1, d2
+
+
+@_njit()
 def _regressors_body(i0, i1, b, hv, g0, g1, g2, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM,
                      x, y, W, t, A):  # fmt: skip
     """Body b at samples i0:i1 of :func:`regressors`."""
-    Cb0, Cb1, Cb2 = hv[b, 1, 0], hv[b, 1, 1], hv[b, 1, 2]
     for i in range(i0, i1):
-        _rot(L, i, b, A)
-        x[b, 0, i] = ACC[i, b, 0] - g0
-        x[b, 1, i] = ACC[i, b, 1] - g1
-        x[b, 2, i] = ACC[i, b, 2] - g2
-        F0, F1, F2 = FRC[i, b, 0], FRC[i, b, 1], FRC[i, b, 2]
-        c0, c1, c2 = _mv(A, b, Cb0, Cb1, Cb2)
-        z0, z1, z2 = _cross(c0, c1, c2, F0, F1, F2)
-        tw0, tw1, tw2 = MOM[i, b, 0] + z0, MOM[i, b, 1] + z1, MOM[i, b, 2] + z2
-        y0, y1, y2 = F0, F1, F2
-        for q in range(kid_ptr[b], kid_ptr[b + 1]):
-            k = kid[q]
-            G0, G1, G2 = FRC[i, k, 0], FRC[i, k, 1], FRC[i, k, 2]
-            y0, y1, y2 = y0 - G0, y1 - G1, y2 - G2
-            c0, c1, c2 = _mv(A, b, hv[k, 2, 0], hv[k, 2, 1], hv[k, 2, 2])
-            z0, z1, z2 = _cross(c0, c1, c2, G0, G1, G2)
-            tw0 -= MOM[i, k, 0] + z0
-            tw1 -= MOM[i, k, 1] + z1
-            tw2 -= MOM[i, k, 2] + z2
+        x0, x1, x2, y0, y1, y2, t0, t1, t2, e0, e1, e2, f0, f1, f2 = _body_row(
+            i, b, A, hv, g0, g1, g2, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM
+        )
+        x[b, 0, i], x[b, 1, i], x[b, 2, i] = x0, x1, x2
         y[b, 0, i], y[b, 1, i], y[b, 2, i] = y0, y1, y2
-        t[b, 0, i], t[b, 1, i], t[b, 2, i] = _mtv(A, b, tw0, tw1, tw2)
-        e0, e1, e2 = _mtv(A, b, Wm[i, b, 0], Wm[i, b, 1], Wm[i, b, 2])
-        f0, f1, f2 = _mtv(A, b, Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2])
+        t[b, 0, i], t[b, 1, i], t[b, 2, i] = t0, t1, t2
         W[b, 0, 0, i], W[b, 1, 1, i], W[b, 2, 2, i] = f0, f1, f2
         W[b, 0, 2, i] = e1 * e2
         W[b, 0, 1, i] = -(e1 * e2)
@@ -802,28 +812,11 @@ def _stats_blocks(k0, k1, hv, g, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM, part):
         i0 = k * STATS_BLOCK
         i1 = min(n, i0 + STATS_BLOCK)
         for b in range(nb):
-            Cb0, Cb1, Cb2 = hv[b, 1, 0], hv[b, 1, 1], hv[b, 1, 2]
             acc = np.zeros(N_STATS)
             for i in range(i0, i1):
-                _rot(L, i, b, A)
-                x0, x1, x2 = ACC[i, b, 0] - g0, ACC[i, b, 1] - g1, ACC[i, b, 2] - g2
-                F0, F1, F2 = FRC[i, b, 0], FRC[i, b, 1], FRC[i, b, 2]
-                c0, c1, c2 = _mv(A, b, Cb0, Cb1, Cb2)
-                z0, z1, z2 = _cross(c0, c1, c2, F0, F1, F2)
-                tw0, tw1, tw2 = MOM[i, b, 0] + z0, MOM[i, b, 1] + z1, MOM[i, b, 2] + z2
-                y0, y1, y2 = F0, F1, F2
-                for q in range(kid_ptr[b], kid_ptr[b + 1]):
-                    kk = kid[q]
-                    G0, G1, G2 = FRC[i, kk, 0], FRC[i, kk, 1], FRC[i, kk, 2]
-                    y0, y1, y2 = y0 - G0, y1 - G1, y2 - G2
-                    c0, c1, c2 = _mv(A, b, hv[kk, 2, 0], hv[kk, 2, 1], hv[kk, 2, 2])
-                    z0, z1, z2 = _cross(c0, c1, c2, G0, G1, G2)
-                    tw0 -= MOM[i, kk, 0] + z0
-                    tw1 -= MOM[i, kk, 1] + z1
-                    tw2 -= MOM[i, kk, 2] + z2
-                t0, t1, t2 = _mtv(A, b, tw0, tw1, tw2)
-                e0, e1, e2 = _mtv(A, b, Wm[i, b, 0], Wm[i, b, 1], Wm[i, b, 2])
-                d0, d1, d2 = _mtv(A, b, Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2])
+                x0, x1, x2, y0, y1, y2, t0, t1, t2, e0, e1, e2, d0, d1, d2 = _body_row(
+                    i, b, A, hv, g0, g1, g2, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM
+                )
                 acc[0] += x0 * x0
                 acc[1] += x1 * x1
                 acc[2] += x2 * x2
