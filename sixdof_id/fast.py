@@ -136,7 +136,9 @@ def jit_module(n: int, jit: bool | None = None):
         raw = os.environ.get(JIT_ENV, "auto")
         mode = _JIT_MODES.get(raw.strip().lower(), "invalid")
         if mode == "invalid":
-            raise ValueError(f"{JIT_ENV}={raw!r}: expected 0, 1 or auto")
+            from .model import ConfigError  # a ValueError the CLI reports in one sentence
+
+            raise ConfigError(f"environment variable {JIT_ENV}={raw!r}: expected 0, 1 or auto")
         if mode is False or (mode is None and n < JIT_MIN_SAMPLES):
             return None
     elif not jit:

@@ -84,7 +84,11 @@ def n_threads(n: int) -> int:
         try:
             t = int(raw)
         except ValueError:
-            raise ValueError(f"{THREADS_ENV}={raw!r}: expected a positive integer") from None
+            from .model import ConfigError  # a ValueError the CLI reports in one sentence
+
+            raise ConfigError(
+                f"environment variable {THREADS_ENV}={raw!r}: expected a positive integer"
+            ) from None
     else:
         try:
             t = len(os.sched_getaffinity(0))
