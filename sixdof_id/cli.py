@@ -32,10 +32,10 @@ class UserError(click.ClickException):
 
 def _user_errors():
     """The exception types that mean bad input, not a bug."""
-    from .io import DataError
+    from .io import DataError, OptionError
     from .model import ConfigError
 
-    errs = [DataError, ConfigError]
+    errs = [DataError, ConfigError, OptionError]
     try:
         from .io.units import UnitError
 

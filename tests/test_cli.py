@@ -243,6 +243,10 @@ def test_expect_round_trip_and_drift(tmp_path):
         (["solve", CONFIG, DATA, "--time", "7"], "outside"),
         (["solve", CONFIG, DATA, "--time", "1", "--times", "all"], "exclusive"),
         (["solve", CONFIG, DATA, "--expect", "nope.json"], "nope.json: file not found"),
+        (["solve", CONFIG, DATA, "--times", "1:0:0.1"], "STOP 0 is before START 1"),
+        (["solve", CONFIG, DATA, "--times", "abc"], "expected START:STOP:STEP"),
+        (["solve", CONFIG, DATA, "--filter", "900"], "Nyquist"),
+        (["solve", CONFIG, DATA, "--method", "paper", "--noise", "chain"], "use --method lsq"),
     ],
 )
 def test_user_errors_exit_2_without_traceback(args, message):

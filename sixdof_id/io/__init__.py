@@ -7,3 +7,8 @@ Kept light: importing this package imports neither pandas nor numpy.
 class DataError(ValueError):
     """Bad input data.  The message is one sentence naming the file, the line or column,
     and what was expected."""
+
+
+class OptionError(ValueError):
+    """A bad option value (``--times``, ``--filter`` …): one sentence naming the option and
+    what was expected."""

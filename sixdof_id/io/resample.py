@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from sixdof_id.io import DataError
+from sixdof_id.io import DataError, OptionError
 from sixdof_id.samples import GROUPS, Samples
 
 #: the paper's sample time (Section 6), the default of ``--time``
@@ -65,7 +65,7 @@ def select_times(samples: Samples, times, *, tol: float = TIME_TOL) -> Samples:
     if req.size == 0:
         raise ValueError("Expected at least one requested time, got none")
     if not np.isfinite(req).all():
-        raise ValueError(f"Expected finite requested times, got {req[~np.isfinite(req)][0]}")
+        raise OptionError(f"Expected finite requested times, got {req[~np.isfinite(req)][0]}")
     t = np.asarray(samples.time, dtype=float)
     n = len(t)
     if n == 0:
@@ -193,13 +193,13 @@ def parse_times_option(spec: str, t0: float, t1: float, *, tol: float = TIME_TOL
     non-finite number, STEP ≤ 0, STOP < START or more than :data:`MAX_TIMES` times.
     """
     if not isinstance(spec, str):
-        raise ValueError(f"--times: expected a string START:STOP:STEP or 'all', got {spec!r}")
+        raise OptionError(f"--times: expected a string START:STOP:STEP or 'all', got {spec!r}")
     text = spec.strip()
     if text.lower() == "all":
         return None
     parts = text.split(":")
     if len(parts) != 3:
-        raise ValueError(
+        raise OptionError(
             f"--times {spec!r}: expected START:STOP:STEP in s (for example 0:2:0.1) or 'all'"
         )
     values = []
@@ -211,23 +211,23 @@ def parse_times_option(spec: str, t0: float, t1: float, *, tol: float = TIME_TOL
         try:
             v = float(part)
         except ValueError:
-            raise ValueError(
+            raise OptionError(
                 f"--times {spec!r}: {label} {part!r} is not a number; expected START:STOP:STEP in s"
             ) from None
         if not math.isfinite(v):
-            raise ValueError(f"--times {spec!r}: {label} is {part!r}; expected a finite number")
+            raise OptionError(f"--times {spec!r}: {label} is {part!r}; expected a finite number")
         values.append(v)
     start, stop, step = values
     if step <= 0:
-        raise ValueError(f"--times {spec!r}: STEP is {step:g}; expected a positive step")
+        raise OptionError(f"--times {spec!r}: STEP is {step:g}; expected a positive step")
     if stop < start:
-        raise ValueError(
+        raise OptionError(
             f"--times {spec!r}: STOP {stop:g} is before START {start:g}; expected START ≤ STOP"
         )
     slack = tol * max(1.0, abs(stop))
     count = (stop - start) / step
     if count + 1 > MAX_TIMES:
-        raise ValueError(
+        raise OptionError(
             f"--times {spec!r}: gives about {count + 1:.3g} times, more than {MAX_TIMES}; "
             "expected a larger STEP"
         )
