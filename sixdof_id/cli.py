@@ -437,8 +437,8 @@ def simulate(config, output, duration, rate, motion, seed, amplitude, accelerati
         kw["acceleration"] = math.radians(acceleration)
     mot = _run(sim.motion_from_name, motion, len(robot.joints), **kw)
     samples = sim.generate(robot, mot, duration, rate)
-    if Path(output).exists() and Path(output).resolve() == Path(config).resolve():
-        raise UserError(f"{output}: refusing to overwrite an input file; choose another --output")
+    if output != "-":
+        check_output_path(output, [config])
     sim.write_wide_csv(samples, output)
     click.echo(
         f"wrote {samples.n_samples} samples of {robot.n_bodies} bodies to {output}", err=True
