@@ -456,7 +456,10 @@ def run_solve(
     else:
         selected = select_times(samples, list(times) if times else [default_time(samples)])
     if not robust:
-        return solve(robot, selected, method=method, form=form, engine=engine, **kw)
+        result = solve(robot, selected, method=method, form=form, engine=engine, **kw)
+        if not (result.data_fits and result.lam_valid.all()):
+            _explain_by_noise(result, samples)
+        return result
 
     from . import noise
 
@@ -490,6 +493,35 @@ def run_solve(
         check_rtol=noise.check_tolerance(rob.noise, rob.samples),
         extra_notes=notes,
     )
+
+
+def _explain_by_noise(result: SolveResult, samples) -> None:
+    """Say so when failed noise-free checks could be measurement noise.
+
+    The noise of every channel is estimated from the whole record (``noise``).  When the
+    data-check and multiplier residuals stay within the tolerance that this noise implies,
+    a note points to ``--noise`` and to the noise-aware ``check``; the verdicts stay those
+    of exact data, because a small geometric error hides in the same residual size.  A
+    record too short or not uniformly sampled is left as it is.
+    """
+    from . import noise
+
+    try:
+        tol = noise.check_tolerance(noise.estimate_noise(samples), samples)
+    except (ValueError, IndexError):
+        return
+    # the data check is judged at its 99th percentile, the multiplier residual (relative to
+    # a per-sample norm that can be small) at its median
+    dc = float(np.percentile(result.data_residual_rel, 99))
+    mr = float(np.nanmedian(result.multiplier_residual))
+    if tol > DATA_RESIDUAL_RTOL and dc <= tol and mr <= tol:
+        result.notes.append(
+            f"these residuals (data check {dc:.2g} at the 99th percentile, multipliers "
+            f"{mr:.2g} median) are of the size that the measurement noise estimated from the "
+            f"data would produce (tolerance {tol:.2g}): either the data are noisy — use "
+            "--noise chain (and --filter auto) for noise-robust estimates and multipliers — "
+            "or the model is slightly off; `sixdof-id check` tells the two apart"
+        )
 
 
 #: files larger than this are identified by streaming (two passes over chunks)
