@@ -33,16 +33,10 @@ class UserError(click.ClickException):
 def _user_errors():
     """The exception types that mean bad input, not a bug."""
     from .io import DataError, OptionError
+    from .io.units import UnitError
     from .model import ConfigError
 
-    errs = [DataError, ConfigError, OptionError]
-    try:
-        from .io.units import UnitError
-
-        errs.append(UnitError)
-    except ImportError:  # pragma: no cover
-        pass
-    return tuple(errs)
+    return (DataError, ConfigError, OptionError, UnitError)
 
 
 def _run(fn, *args, **kwargs):
