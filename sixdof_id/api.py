@@ -3,7 +3,14 @@
 Each function validates its arguments at the boundary (one sentence that quotes what was
 received, pytransform3d ``check_*`` style) and calls the internal kernels, which do not
 validate.  Every function returns plain data (a :class:`~sixdof_id.solve.SolveResult`, a
-:class:`~sixdof_id.checks.CheckReport`); nothing here renders or prints.  The library and
+:class:`~sixdof_id.checks.CheckReport`, a
+:class:`~sixdof_id.identify_parts.PartsResult`, a dict); nothing here renders or prints.
+
+Two kinds of model, as in the CLI: a revolute-tree ``Robot`` (config with ``bodies:``) and
+any ``Mechanism`` (config with ``parts:``, e.g. from ``sixdof-id import``).  For a
+mechanism, :func:`load_samples` reads the Adams results (``AdamsTable``), :func:`solve`
+fits the ten parameters of every part and :func:`check` gives the per-joint Φ_q·q̈ = ζ and
+per-part Newton–Euler report of ``sixdof-id check``.  The library and
 the CLI share :data:`DEFAULT_ENGINE`.  Imports are done inside the functions, so that
 ``import sixdof_id`` stays light.
 """
@@ -21,7 +28,8 @@ _GROUPS = (("quaternion", 4), ("force", 3), ("moment", 3), ("acc", 3), ("omega",
 
 
 def load_robot(path):
-    """The robot of a YAML config file (INTERFACES "Robot config"), a ``Robot``.
+    """The model of a YAML config file: a ``Robot`` (INTERFACES "Robot config") or, for a
+    config with ``parts:``, a :class:`~sixdof_id.mechanism.Mechanism`.
 
     Raises ``ConfigError`` (a ValueError) in one sentence naming the file and the key.
     """
@@ -34,12 +42,27 @@ def load_samples(path, robot, **kw):
     """The measured trajectory of ``path`` (wide CSV or Adams; '-' for stdin) for ``robot``.
 
     Returns :class:`~sixdof_id.samples.Samples` in SI units, world components, scalar-first
-    quaternions.  Raises ``DataError`` (a ValueError) in one sentence naming the file.
+    quaternions; for a ``Mechanism``, the Adams results table (``io.adams.AdamsTable``, SI,
+    read with the config's ``data.adams.units``).  Raises ``DataError`` (a ValueError) in
+    one sentence naming the file.
     """
+    if _is_mechanism(robot):
+        from .io.adams import read_adams
+
+        if kw:
+            raise TypeError(f"Expected no options with a Mechanism, got {', '.join(sorted(kw))}")
+        units = ((robot.data or {}).get("adams") or {}).get("units")
+        return read_adams(str(path), units=units)
     from .io.load import load_samples as _load
 
     _check_robot(robot)
     return _load(str(path), robot, **kw)
+
+
+def _is_mechanism(model) -> bool:
+    from .mechanism import Mechanism
+
+    return isinstance(model, Mechanism)
 
 
 def _check_robot(robot):
@@ -47,7 +70,18 @@ def _check_robot(robot):
 
     if not isinstance(robot, Robot):
         raise TypeError(
-            f"Expected `robot` to be a Robot (sixdof_id.load_robot), got {type(robot).__name__}"
+            "Expected `robot` to be a Robot or a Mechanism (sixdof_id.load_robot), got "
+            f"{type(robot).__name__}"
+        )
+
+
+def _check_table(samples):
+    from .io.adams import AdamsTable
+
+    if not isinstance(samples, AdamsTable):
+        raise TypeError(
+            "Expected `samples` to be the Adams results of a Mechanism "
+            f"(sixdof_id.load_samples), got {type(samples).__name__}"
         )
 
 
@@ -84,17 +118,36 @@ def _choice(name, value, allowed):
                          f"got {value!r}")  # fmt: skip
 
 
-def solve(robot, samples, *, method=None, form="dot", engine=DEFAULT_ENGINE, **kw):
+def solve(robot, samples, *, params=None, method=None, form="dot", engine=DEFAULT_ENGINE, **kw):
     """Identify the parameters, then λ and the checks at every sample of ``samples``.
 
     robot : from :func:`load_robot`.  samples : from :func:`load_samples` (all its samples
-    are used; select times first with ``Samples.take``).  method : 'paper' or 'lsq' (default
-    'paper' for one sample, 'lsq' for several).  form : 'dot' or 'paper' (SPEC §4).
-    engine : 'fast' (linear-time tree sweeps, the default, as in the CLI) or 'dense'
-    (the 78×78 reference).  Returns a :class:`~sixdof_id.solve.SolveResult`
-    (``to_dict()`` is the JSON contract of INTERFACES).
+    are used; select times first with ``Samples.take``).  params : 'principal' (a Robot's
+    default: m and the principal moments at the known centroid and axes, SPEC §3) or
+    'full' (the ten parameters of every body, as ``solve --params full``; the only choice
+    for a Mechanism).  method : 'paper' or 'lsq' (default 'paper' for one sample, 'lsq'
+    for several).  form : 'dot' or 'paper' (SPEC §4).  engine : 'fast' (linear-time tree
+    sweeps, the default, as in the CLI) or 'dense' (the 78×78 reference).  Returns a
+    :class:`~sixdof_id.solve.SolveResult` (``to_dict()`` is the JSON contract of
+    INTERFACES); with 'full', a :class:`~sixdof_id.identify_parts.PartsResult`.
     """
+    if params is not None:
+        _choice("params", params, ("principal", "full"))
+    if _is_mechanism(robot):
+        if params == "principal":
+            raise ValueError("Expected `params` 'full' for a Mechanism, got 'principal'")
+        _check_table(samples)
+        if kw:
+            raise TypeError(f"Expected no options with a Mechanism, got {', '.join(sorted(kw))}")
+        from .identify_parts import solve_full_table
+
+        return solve_full_table(robot, samples)
     check_samples(robot, samples)
+    if params == "full":
+        from .identify_parts import identify_parts, part_data_from_robot
+
+        parts = part_data_from_robot(robot, samples)
+        return identify_parts(parts, samples.time, samples.source, list(samples.notes))
     if method is not None:
         _choice("method", method, ("paper", "lsq"))
     _choice("form", form, FORMS)
@@ -107,8 +160,16 @@ def solve(robot, samples, *, method=None, form="dot", engine=DEFAULT_ENGINE, **k
 def check(robot, samples, *, form="dot", noise="auto"):
     """The data-versus-model report of ``sixdof-id check`` (SPEC §6), a ``CheckReport``.
 
-    form : 'dot' or 'paper'.  noise : 'auto' (noise-aware tolerances) or 'none'.
+    form : 'dot' or 'paper'.  noise : 'auto' (noise-aware tolerances) or 'none'.  For a
+    Mechanism (``samples`` its Adams results), the dict of ``sixdof-id check``: per-joint
+    Φ = 0 and Φ_q·q̈ = ζ, the per-part Newton–Euler balance with the config's true values,
+    ``passed`` and ``message``.
     """
+    if _is_mechanism(robot):
+        _check_table(samples)
+        from .joints.check import check_mechanism_table
+
+        return check_mechanism_table(robot, samples)
     check_samples(robot, samples)
     _choice("form", form, FORMS)
     _choice("noise", noise, ("auto", "none"))

@@ -776,22 +776,7 @@ def solve_full(config, data: str, *, times=None, times_spec=None) -> PartsResult
         from .io.adams import read_adams
 
         units = ((config.data or {}).get("adams") or {}).get("units")
-        table = read_adams(data, units=units)
-        parts, notes = part_data_from_adams(config, table)
-        notes = list(table.notes) + notes
-        t = table.time
-        req = _requested_times(t, times, times_spec)
-        if req is not None:
-            parts, interp = interpolate_parts(parts, t, req, table.source)
-            t = req
-            if interp.any():
-                shown = ", ".join(f"{x:g}" for x in req[interp][:10])
-                more = f" and {int(interp.sum()) - 10} more" if interp.sum() > 10 else ""
-                notes.append(
-                    f"{int(interp.sum())} sample time(s) interpolated between steps: "
-                    f"{shown}{more} s (the balance then holds to the interpolation error)"
-                )
-        return identify_parts(parts, t, table.source, notes)
+        return solve_full_table(config, read_adams(data, units=units), times, times_spec)
     from .io.load import load_samples
     from .io.resample import parse_times_option, select_times
 
@@ -803,3 +788,24 @@ def solve_full(config, data: str, *, times=None, times_spec=None) -> PartsResult
         samples = select_times(samples, list(times))
     parts = part_data_from_robot(config, samples)
     return identify_parts(parts, samples.time, samples.source, list(samples.notes))
+
+
+def solve_full_table(mech, table, times=None, times_spec=None) -> PartsResult:
+    """:func:`solve_full` of a mechanism on an Adams results table already read
+    (``io.adams.read_adams``, SI): every part's ten parameters from every element acting
+    on it, at the requested times (interpolated between steps where needed, and said)."""
+    parts, notes = part_data_from_adams(mech, table)
+    notes = list(table.notes) + notes
+    t = table.time
+    req = _requested_times(t, times, times_spec)
+    if req is not None:
+        parts, interp = interpolate_parts(parts, t, req, table.source)
+        t = req
+        if interp.any():
+            shown = ", ".join(f"{x:g}" for x in req[interp][:10])
+            more = f" and {int(interp.sum()) - 10} more" if interp.sum() > 10 else ""
+            notes.append(
+                f"{int(interp.sum())} sample time(s) interpolated between steps: "
+                f"{shown}{more} s (the balance then holds to the interpolation error)"
+            )
+    return identify_parts(parts, t, table.source, notes)

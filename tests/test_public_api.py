@@ -97,3 +97,81 @@ def test_argument_messages(paper_case):
         sixdof_id.check(r, s, form="x")
     with pytest.raises(ValueError, match="Expected `samples` with at least one sample, got 0"):
         sixdof_id.solve(r, s.take(np.arange(0)))
+
+
+# ---------------------------------------------------------------------------------------
+# a Mechanism (config with parts:) through the same four functions
+_ADAMS = __import__("pathlib").Path(__file__).resolve().parents[1].parent / "shared" / "adams"
+needs_adams = pytest.mark.skipif(
+    not (_ADAMS / "pendulum.res").is_file(),
+    reason=f"the real Adams runs are not at {_ADAMS} (shared/adams beside the project)",
+)
+
+
+@needs_adams
+def test_mechanism_through_the_public_api(tmp_path):
+    """load_robot → Mechanism, load_samples → its Adams results, solve → the ten
+    parameters of every part (the same numbers as ``solve --params full``), check → the
+    joint and part-balance report of ``sixdof-id check``."""
+    import json
+
+    from click.testing import CliRunner
+
+    from sixdof_id.cli import main
+    from sixdof_id.identify_parts import PartsResult
+    from sixdof_id.io.adams import AdamsTable
+    from sixdof_id.mechanism import Mechanism
+
+    cfg = tmp_path / "pendulum.yaml"
+    r = CliRunner().invoke(main, ["import", str(_ADAMS / "pendulum.adm"), "-o", str(cfg)])
+    assert r.exit_code == 0, r.output
+    mech = sixdof_id.load_robot(cfg)
+    assert isinstance(mech, Mechanism)
+    table = sixdof_id.load_samples(_ADAMS / "pendulum.res", mech)
+    assert isinstance(table, AdamsTable)
+    res = sixdof_id.solve(mech, table)
+    assert isinstance(res, PartsResult)
+    out = tmp_path / "cli.json"
+    r = CliRunner().invoke(
+        main, ["solve", str(cfg), str(_ADAMS / "pendulum.res"), "--params", "full",
+               "--format", "json", "--output", str(out)],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    cli = {(p["body"], p["parameter"]): p for p in json.loads(out.read_text())["parameters"]}
+    lib = {(p["body"], p["parameter"]): p for p in res.to_dict()["parameters"]}
+    assert lib.keys() == cli.keys() and lib
+    for key, rec in lib.items():
+        assert rec["identifiable"] == cli[key]["identifiable"], key
+        if rec["identifiable"]:
+            assert rec["estimate"] == pytest.approx(cli[key]["estimate"], rel=1e-12, abs=1e-15)
+    rep = sixdof_id.check(mech, table)
+    assert rep["passed"] is True and rep["joints"], rep["message"]
+    # the boundary: wrong kinds named in one sentence
+    with pytest.raises(TypeError, match="Adams results of a Mechanism"):
+        sixdof_id.solve(mech, np.zeros((3, 4)))
+    with pytest.raises(ValueError, match="'full' for a Mechanism"):
+        sixdof_id.solve(mech, table, params="principal")
+    with pytest.raises(ValueError, match="`params` to be one of"):
+        sixdof_id.solve(mech, table, params="some")
+
+
+def test_robot_full_params_through_the_public_api(paper_case):
+    """``solve(robot, samples, params='full')`` gives the ten parameters of every body; at
+    the paper robot's known centroids and axes m and the principal moments equal those of
+    the default ('principal') solve."""
+    samples = paper_case.samples
+    full = sixdof_id.solve(paper_case.robot, samples, params="full").to_dict()
+    principal = sixdof_id.solve(paper_case.robot, samples).to_dict()
+    est = {(p["body"], p["parameter"]): p["estimate"] for p in principal["parameters"]}
+    got = {(p["body"], p["parameter"]): p for p in full["parameters"]}
+    compared = 0
+    for b in paper_case.robot.bodies[1:]:  # B1 turns about one axis: J22, J33 are not excited
+        for full_name, name in (("m", "m"), ("Ixx", "J11"), ("Iyy", "J22"), ("Izz", "J33")):
+            assert got[(b.name, full_name)]["identifiable"], (b.name, full_name)
+            assert got[(b.name, full_name)]["estimate"] == pytest.approx(
+                est[(b.name, name)], rel=1e-9
+            ), (b.name, full_name)
+            compared += 1
+        for off in ("cx", "cy", "cz"):  # the body frames sit at the centroids
+            assert abs(got[(b.name, off)]["estimate"]) < 1e-9
+    assert compared == 4 * (len(paper_case.robot.bodies) - 1)

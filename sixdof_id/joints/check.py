@@ -168,14 +168,19 @@ def check_mechanism(mech, data: str, rtol: float = JOINT_CHECK_RTOL) -> dict:
     ``notes``, ``balance`` (:func:`~sixdof_id.part_balance.part_balance`; ``passed`` None
     where it could not be checked, ``message`` says why) and ``joints_passed``; ``passed``
     is both."""
-    from ..io import DataError
     from ..io.adams import read_adams
+
+    units = ((mech.data or {}).get("adams") or {}).get("units")
+    return check_mechanism_table(mech, read_adams(data, units=units), rtol)
+
+
+def check_mechanism_table(mech, table, rtol: float = JOINT_CHECK_RTOL) -> dict:
+    """:func:`check_mechanism` on an Adams results table already read (``io.adams``, SI)."""
+    from ..io import DataError
     from ..model import ConfigError
     from ..part_balance import check_parts_adams
     from .base import JointOptionError
 
-    units = ((mech.data or {}).get("adams") or {}).get("units")
-    table = read_adams(data, units=units)
     try:
         out = check_adams(mech, table, rtol=rtol)
     except JointOptionError as exc:
