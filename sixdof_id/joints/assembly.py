@@ -418,6 +418,32 @@ def rank_diagnosis(
     )
 
 
+def independent_rows(
+    Phi_q: np.ndarray,
+    L: np.ndarray,
+    n_joint_rows: int,
+    row_scale: np.ndarray | None = None,
+    col_scale: np.ndarray | None = None,
+    tol: float = RANK_TOL,
+    chunk: int = 256,
+) -> np.ndarray:
+    """keep (n, m), per sample, the rows :func:`rank_diagnosis` keeps: a joint row is
+    kept where it is not in the span of the kept rows before it (scaled R·(I − P), model
+    order); the normalization rows are always kept.  Φ_q restricted to the kept rows has
+    full row rank at every sample."""
+    Phi_q = np.asarray(Phi_q, dtype=float)
+    n, m, _ = Phi_q.shape
+    R = _project_out_quaternions(Phi_q[:, :n_joint_rows], L)
+    if row_scale is not None:
+        R = R * np.asarray(row_scale)[None, :n_joint_rows, None]
+    if col_scale is not None:
+        R = R * np.asarray(col_scale)[None, None, :]
+    keep = np.ones((n, m), dtype=bool)
+    for a in range(0, n, chunk):
+        keep[a : a + chunk, :n_joint_rows] = _ordered_independent(R[a : a + chunk], tol)
+    return keep
+
+
 def _ordered_independent(R: np.ndarray, tol: float) -> np.ndarray:
     """keep (n, m): row i is kept where it is not in the span of the kept rows before it.
 
