@@ -74,6 +74,41 @@ def _footnotes(notes: list[str]) -> list[str]:
     return [f"[{k + 1}] {n}" for k, n in enumerate(notes)]
 
 
+def _md_table(header, rows, escape_pipes: bool = False) -> list[str]:
+    """A Markdown table: header, rule and one line per row (``|`` in cells escaped when
+    ``escape_pipes``)."""
+    if escape_pipes:
+        rows = [[c.replace("|", "\\|") for c in r] for r in rows]
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + [
+        "| " + " | ".join(r) + " |" for r in rows
+    ]
+
+
+def _md_param_table(title: str, header, rows, notes: list[str]) -> list[str]:
+    """A parameter table (Table 2 or --params full) as Markdown, with its footnotes."""
+    out = [f"## {title}", "", *_md_table(header, rows, escape_pipes=True)]
+    if notes:
+        out += [""] + [f"{n}  " for n in notes]
+    return out
+
+
+def _rich_param_table(console, title: str, header, left, rows, notes: list[str]) -> None:
+    """Print a parameter table (Table 2 or --params full) and its footnotes: the columns in
+    ``left`` left-aligned, the others right-aligned; not identifiable rows in yellow."""
+    from rich.markup import escape
+    from rich.table import Table
+
+    t = Table(title=title, header_style="bold")
+    for h in header:
+        t.add_column(h, overflow="fold", justify="left" if h in left else "right")
+    for row in rows:
+        style = "yellow" if row[2].startswith("not identifiable") else None
+        t.add_row(*(escape(c) for c in row), style=style)
+    console.print(t)
+    for n in notes:
+        console.print(escape(n), highlight=False)
+
+
 def _param_rows(result: dict) -> tuple[list[list[str]], list[str]]:
     """Table 2 rows and the footnotes (reasons) they refer to."""
     rows = []
@@ -102,6 +137,7 @@ def _param_rows(result: dict) -> tuple[list[list[str]], list[str]]:
     return rows, _footnotes(notes)
 
 
+TABLE2_TITLE = "Identified inertial parameters (Table 2 layout)"
 PARAM_HEADER = [
     "Body",
     "Param",
@@ -179,24 +215,15 @@ def _diag_lines(result: dict) -> list[str]:
 
 
 def to_markdown(result: dict) -> str:
-    out = ["## Identified inertial parameters (Table 2 layout)", ""]
-    out.append("| " + " | ".join(PARAM_HEADER) + " |")
-    out.append("|" + "---|" * len(PARAM_HEADER))
     rows, notes = _param_rows(result)
-    for row in rows:
-        out.append("| " + " | ".join(c.replace("|", "\\|") for c in row) + " |")
-    if notes:
-        out += [""] + [f"{n}  " for n in notes]
+    out = _md_param_table(TABLE2_TITLE, PARAM_HEADER, rows, notes)
     times = result["sample_times"]
     for t in times[:MAX_LAMBDA_TABLES]:
         header, rows = _lambda_grid(result, t)
         out += ["", f"## Lagrange multipliers at t = {t:g} s (Table 3 layout)", ""]
-        out.append("| " + " | ".join(header) + " |")
-        out.append("|" + "---|" * len(header))
-        out += ["| " + " | ".join(r) + " |" for r in rows]
+        out += _md_table(header, rows)
         out += ["", f"## Ideal hinge constraint wrenches at t = {t:g} s (world, on the outer body)"]
-        out += ["", "| " + " | ".join(WRENCH_HEADER) + " |", "|" + "---|" * len(WRENCH_HEADER)]
-        out += ["| " + " | ".join(r) + " |" for r in _wrench_rows(result, t)]
+        out += ["", *_md_table(WRENCH_HEADER, _wrench_rows(result, t))]
     if len(times) > MAX_LAMBDA_TABLES:
         out += ["", f"(λ at {len(times) - MAX_LAMBDA_TABLES} more sample times: see --format json)"]
     out += ["", "## Diagnostics", ""]
@@ -206,22 +233,11 @@ def to_markdown(result: dict) -> str:
 
 def to_rich(result: dict, console) -> None:
     """Print the table rendering on a rich console."""
-    from rich.markup import escape
     from rich.panel import Panel
     from rich.table import Table
 
-    t = Table(title="Identified inertial parameters (Table 2 layout)", header_style="bold")
-    for h in PARAM_HEADER:
-        t.add_column(
-            h, overflow="fold", justify="right" if h not in ("Body", "Param", "Note") else "left"
-        )
     rows, notes = _param_rows(result)
-    for row in rows:
-        style = "yellow" if row[2].startswith("not identifiable") else None
-        t.add_row(*(escape(c) for c in row), style=style)
-    console.print(t)
-    for n in notes:
-        console.print(escape(n), highlight=False)
+    _rich_param_table(console, TABLE2_TITLE, PARAM_HEADER, ("Body", "Param", "Note"), rows, notes)
     times = result["sample_times"]
     for tm in times[:MAX_LAMBDA_TABLES]:
         header, rows = _lambda_grid(result, tm)
@@ -459,6 +475,7 @@ def render_check(rep, *, width: int = 100) -> str:
 # ---------------------------------------------------------------------------------------
 # `solve --params full`: ten parameters per part (identify_parts.PartsResult.to_dict)
 # ---------------------------------------------------------------------------------------
+FULL_TITLE = "Inertial parameters of every part (--params full)"
 FULL_HEADER = ["Part", "Param", "Identified", "True", "Abs error", "Rel error", "σ"]
 PART_HEADER = ["Part", "Rows", "Rank", "Residual (rel)", "Size (m)", "Consistency", "Elements"]
 
@@ -518,20 +535,9 @@ def _full_diag(result: dict) -> list[str]:
 
 
 def to_markdown_full(result: dict) -> str:
-    out = ["## Inertial parameters of every part (--params full)", ""]
-    out += ["| " + " | ".join(FULL_HEADER) + " |", "|" + "---|" * len(FULL_HEADER)]
     rows, notes = _full_rows(result)
-    out += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
-    if notes:
-        out += [""] + [f"{n}  " for n in notes]
-    out += [
-        "",
-        "## Parts",
-        "",
-        "| " + " | ".join(PART_HEADER) + " |",
-        "|" + "---|" * len(PART_HEADER),
-    ]
-    out += ["| " + " | ".join(r) + " |" for r in _part_rows(result)]
+    out = _md_param_table(FULL_TITLE, FULL_HEADER, rows, notes)
+    out += ["", "## Parts", "", *_md_table(PART_HEADER, _part_rows(result))]
     out += ["", "## Diagnostics", ""] + [f"- {line}" for line in _full_diag(result)]
     return "\n".join(out) + "\n"
 
@@ -541,16 +547,8 @@ def to_rich_full(result: dict, console) -> None:
     from rich.panel import Panel
     from rich.table import Table
 
-    t = Table(title="Inertial parameters of every part (--params full)", header_style="bold")
-    for h in FULL_HEADER:
-        t.add_column(h, overflow="fold", justify="left" if h in ("Part", "Param") else "right")
     rows, notes = _full_rows(result)
-    for row in rows:
-        style = "yellow" if row[2].startswith("not identifiable") else None
-        t.add_row(*(escape(c) for c in row), style=style)
-    console.print(t)
-    for n in notes:
-        console.print(escape(n), highlight=False)
+    _rich_param_table(console, FULL_TITLE, FULL_HEADER, ("Part", "Param"), rows, notes)
     p = Table(title="Parts", header_style="bold")
     for h in PART_HEADER:
         p.add_column(h, overflow="fold")
