@@ -241,6 +241,57 @@ def _strictly_increasing(
     return time, data
 
 
+@dataclass
+class _Columns:
+    """The per-column facts of an :class:`AdamsTable` being built, filled column by column
+    in frame order: unit as found, kind, factor to SI and name in the file, plus the
+    columns of unknown kind (left as found)."""
+
+    units: dict[str, str] = field(default_factory=dict)
+    kinds: dict[str, str | None] = field(default_factory=dict)
+    factors: dict[str, float] = field(default_factory=dict)
+    full_names: dict[str, str] = field(default_factory=dict)
+    unknown: list[str] = field(default_factory=list)
+
+    def add(self, col: str, full_name: str, unit: str, kind: str | None, scale: float) -> float:
+        """Record one column; returns its factor to SI."""
+        self.units[col] = unit
+        self.kinds[col] = kind
+        self.factors[col] = scale
+        self.full_names[col] = full_name
+        return scale
+
+    def add_in(self, system: UnitSystem, col: str, full_name: str, kind: str | None) -> float:
+        """Record a column whose values are in ``system``'s unit of ``kind``; a kind of None
+        is unknown: factor 1, listed in :meth:`note_unknown`."""
+        if kind is None:
+            self.unknown.append(col)
+            return self.add(col, full_name, "", None, 1.0)
+        return self.add(col, full_name, system.unit(kind), kind, system.factor(kind))
+
+    def note_unknown(self, system: UnitSystem, notes: list[str]) -> None:
+        """The note on the columns of unknown kind, where the units are not SI."""
+        if self.unknown and not system.is_si():
+            notes.append(
+                "kind unknown, values left as found: "
+                + ", ".join(self.unknown)
+                + " (give them in kinds= to convert)"
+            )
+
+    def table(self, frame: pd.DataFrame, path: Path, **facts: Any) -> AdamsTable:
+        """The :class:`AdamsTable` of ``frame`` read from ``path`` with these columns;
+        ``facts``: its other fields (units, model, format, …)."""
+        return AdamsTable(
+            frame=frame,
+            column_units=self.units,
+            column_kinds=self.kinds,
+            si_factors=self.factors,
+            full_names=self.full_names,
+            source=str(path),
+            **facts,
+        )
+
+
 # --------------------------------------------------------------------------- XRF
 
 
@@ -626,12 +677,9 @@ def read_xrf(
             + ") are told apart by their 'entity' attribute"
         )
 
+    meta = _Columns()
     columns: list[str] = []
     col_index: list[int] = []
-    column_units: dict[str, str] = {}
-    column_kinds: dict[str, str | None] = {}
-    si_factors: dict[str, float] = {}
-    full_names: dict[str, str] = {}
     factors = np.ones(n_values)
     for comp in an.components:
         elabel = ent_label[id(an.entities[comp.entity_index])]
@@ -639,16 +687,12 @@ def read_xrf(
             col = "time"
         else:
             col = f"{elabel}.{comp.name}"
-        if col in column_units:
+        if col in meta.units:
             raise _err(path, f"two components are both named {col!r}", comp.line)
         unit, scale, kind = _component_unit(path, comp, system, units_problem)
         columns.append(col)
         col_index.append(comp.id - 1)
-        column_units[col] = unit
-        column_kinds[col] = kind
-        si_factors[col] = scale
-        factors[comp.id - 1] = scale
-        full_names[col] = f"{elabel}.{comp.name}"
+        factors[comp.id - 1] = meta.add(col, f"{elabel}.{comp.name}", unit, kind, scale)
     order = np.argsort([0 if c == "time" else 1 for c in columns], kind="stable")
     columns = [columns[i] for i in order]
     col_index = [col_index[i] for i in order]
@@ -684,14 +728,10 @@ def read_xrf(
         "runStatus": an.status.get("runStatus"),
         "time_column": f"{time_comp.entity}.{time_comp.name}",
     }
-    return AdamsTable(
-        frame=frame,
+    return meta.table(
+        frame,
+        path,
         units=dict(an.units),
-        column_units=column_units,
-        column_kinds=column_kinds,
-        si_factors=si_factors,
-        full_names=full_names,
-        source=str(path),
         model=_model_name(an.title),
         format="adams_xrf",
         steps=steps,
@@ -878,13 +918,10 @@ def read_spreadsheet(
     if model is None and parts[t0]:
         model = parts[t0][0]
 
+    meta = _Columns()
     columns = ["time"]
     keep = [t0]
-    column_units = {"time": system.unit("time")}
-    column_kinds: dict[str, str | None] = {"time": "time"}
-    si_factors = {"time": system.factor("time")}
-    full_names = {"time": names[t0]}
-    unknown = []
+    factors = [meta.add_in(system, "time", names[t0], "time")]
     for i, name in enumerate(names):
         if i in time_idx:
             continue
@@ -892,22 +929,9 @@ def read_spreadsheet(
         kind = _kind_override(kinds, col, name, comps[i]) or component_kind(comps[i])
         columns.append(col)
         keep.append(i)
-        full_names[col] = name
-        column_kinds[col] = kind
-        if kind is None:
-            column_units[col] = ""
-            si_factors[col] = 1.0
-            unknown.append(col)
-        else:
-            column_units[col] = system.unit(kind)
-            si_factors[col] = system.factor(kind)
-    if unknown and not system.is_si():
-        notes.append(
-            "kind unknown, values left as found: "
-            + ", ".join(unknown)
-            + " (give them in kinds= to convert)"
-        )
-    factors = np.array([si_factors[c] for c in columns])
+        factors.append(meta.add_in(system, col, name, kind))
+    meta.note_unknown(system, notes)
+    factors = np.array(factors)
     with np.errstate(over="ignore"):  # overflow to inf: refused as not finite by the mapping
         data = values[:, keep] * factors
     time, data = _strictly_increasing(
@@ -923,14 +947,10 @@ def read_spreadsheet(
         date = "".join(x for x in _fields(header_lines[1]) if x)
         if date:
             info["date"] = " ".join(date.split())
-    return AdamsTable(
-        frame=frame,
+    return meta.table(
+        frame,
+        path,
         units=dict(system.units),
-        column_units=column_units,
-        column_kinds=column_kinds,
-        si_factors=si_factors,
-        full_names=full_names,
-        source=str(path),
         model=model,
         format="adams_spreadsheet",
         info=info,
@@ -1032,14 +1052,10 @@ def read_table_export(
             "block(s); blocks without a name are called curve_N"
         )
     system = _unit_system(path, units)
-    t_factor = system.factor("time")
 
     curves: dict[str, pd.DataFrame] = {}
-    column_units = {"time": system.unit("time")}
-    column_kinds: dict[str, str | None] = {"time": "time"}
-    si_factors = {"time": t_factor}
-    full_names: dict[str, str] = {"time": "Time"}
-    unknown = []
+    meta = _Columns()
+    t_factor = meta.add_in(system, "time", "Time", "time")
     for b, cols in enumerate(blocks):
         name = names[b] if b < len(names) else f"curve_{b + 1}"
         if name in curves:
@@ -1061,24 +1077,13 @@ def read_table_export(
             kind = _kind_override(kinds, col, name) or (
                 component_kind(comp) if "." in name else None
             )
-            scale = 1.0 if kind is None else system.factor(kind)
-            if kind is None:
-                unknown.append(col)
-            column_units[col] = "" if kind is None else system.unit(kind)
-            column_kinds[col] = kind
-            si_factors[col] = scale
-            full_names[col] = f"{name} (field {j + 1})"
+            scale = meta.add_in(system, col, f"{name} (field {j + 1})", kind)
             block_cols.append(col)
             with np.errstate(over="ignore"):  # inf: refused as not finite by the mapping
                 block_vals.append(values[:, j] * scale)
         frame_b = pd.DataFrame({"time": t, **dict(zip(block_cols, block_vals, strict=True))})
         curves[name] = frame_b
-    if unknown and not system.is_si():
-        notes.append(
-            "kind unknown, values left as found: "
-            + ", ".join(unknown)
-            + " (give them in kinds= to convert)"
-        )
+    meta.note_unknown(system, notes)
 
     first = next(iter(curves.values()))
     same = all(
@@ -1101,14 +1106,10 @@ def read_table_export(
     if len(t) > 1 and np.any(np.diff(t) <= 0):
         k = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
         raise _err(path, f"time does not increase at {t[k]!r} s", data_at + k + 1 if same else None)
-    return AdamsTable(
-        frame=frame.reset_index(drop=True),
+    return meta.table(
+        frame.reset_index(drop=True),
+        path,
         units=dict(system.units),
-        column_units=column_units,
-        column_kinds=column_kinds,
-        si_factors=si_factors,
-        full_names=full_names,
-        source=str(path),
         model=model,
         format="adams_table",
         curves=curves,
