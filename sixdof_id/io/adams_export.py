@@ -45,6 +45,7 @@ __all__ = [
     "centroid_motion",
     "default_mapping",
     "export_results",
+    "write_adams",
     "write_spreadsheet",
     "write_xrf",
 ]
@@ -325,11 +326,12 @@ def _date(date: str | None) -> str:
     return date or _dt.datetime.now().strftime("%Y-%m-%d %H:%M:%S")
 
 
-def write_spreadsheet(
+def write_adams(
     samples,
     robot,
     path,
     *,
+    format: str,
     mapping=None,
     units: Mapping[str, str] | None = None,
     cm_offsets: Mapping | None = None,
@@ -338,6 +340,27 @@ def write_spreadsheet(
     analysis: str = "Last_Run",
     date: str | None = None,
 ) -> None:
+    """Write ``samples`` as an Adams export: ``format`` ``"xrf"`` (:func:`write_xrf`) or
+    ``"spreadsheet"`` (:func:`write_spreadsheet`).
+
+    samples, robot : the trajectory and its robot.  mapping, units, cm_offsets : see
+    :func:`export_results`.  shuffle_seed : permute, with this seed, the columns (TIME
+    included) of a spreadsheet, or the component ids and the order of the entities of an
+    XRF file.  model, analysis : the names written in the file.  date : the date written
+    (default: now).  path : written atomically.
+    """
+    render = _RENDERERS.get(format)
+    if render is None:
+        raise ValueError(f"Expected `format` one of {', '.join(_RENDERERS)}, got {format!r}")
+    results, system, _ = export_results(
+        samples, robot, mapping=mapping, units=units, cm_offsets=cm_offsets
+    )
+    time = np.asarray(samples.time, float) / system.factor("time")  # in the file's unit
+    ex = _Export(results, system, time, shuffle_seed, model, analysis, _date(date), Path(path))
+    write_atomic(path, render(ex))
+
+
+def write_spreadsheet(samples, robot, path, **options) -> None:
     """Write an Adams/View spreadsheet export (*File → Export → Spreadsheet*).
 
     Tab-separated, strings in double quotes: the model-name line, the date line, a blank
@@ -347,29 +370,64 @@ def write_spreadsheet(
     (``%.16e``).  Like Adams, the file does not state its units: read it with the same
     ``units`` in ``data.adams.units``.
 
-    samples, robot : the trajectory and its robot.  mapping, units, cm_offsets : see
-    :func:`export_results`.  shuffle_seed : permute the columns (TIME included) with this
-    seed.  path : written atomically.
+    options : those of :func:`write_adams` (mapping, units, cm_offsets, shuffle_seed,
+    model, analysis, date).  path : written atomically.
     """
-    results, system, _ = export_results(
-        samples, robot, mapping=mapping, units=units, cm_offsets=cm_offsets
-    )
-    t_factor = system.factor("time")
+    write_adams(samples, robot, path, format="spreadsheet", **options)
+
+
+def write_xrf(samples, robot, path, **options) -> None:
+    """Write an Adams XRF results file (``.res``), as Adams Solver does.
+
+    ``<Results xmlns="http://www.mscsoftware.com/:xrf10">`` with a ``<Bibliography>``, one
+    ``<Analysis>`` holding ``<ModelInfo>``, ``<Units angle= length= mass= time=>``, the
+    ``<StepMap>`` of ``<Entity name= entity= entType= objectId=>`` elements whose
+    ``<Component name= unitsValue= id=>`` give each value's position, then three ``<Data>``
+    blocks: ``modelInput_001`` (one ``input`` step, values before assembly: zeros here),
+    ``initialConditions_001`` (the state at the first time) and ``dynamic_001`` (one
+    ``dynamic`` step per sample), values whitespace-separated, 6 to a line, ``%.17g``.
+    Component ids run as in Adams: the time, then the parts' positions, then their
+    velocities, then their accelerations, then the force results; ``shuffle_seed``
+    permutes them (and the order of the entities) instead.
+
+    options : those of :func:`write_adams` (mapping, units, cm_offsets, shuffle_seed,
+    model, analysis, date).  path : written atomically.
+    """
+    write_adams(samples, robot, path, format="xrf", **options)
+
+
+@dataclass(frozen=True)
+class _Export:
+    """What a writer renders: the results of :func:`export_results` in the units of
+    ``system``, the times ``time`` (n,) in the file's time unit, and the file's labels."""
+
+    results: list[ExportResult]
+    system: UnitSystem
+    time: np.ndarray
+    shuffle_seed: int | None
+    model: str
+    analysis: str
+    stamp: str  # the date written
+    path: Path
+
+
+def _spreadsheet_text(ex: _Export) -> str:
+    """The text of :func:`write_spreadsheet`."""
+    results, model, analysis = ex.results, ex.model, ex.analysis
     first = results[0].name if results else "time"
     names = [f".{model}.{analysis}.{first}.TIME"]
-    columns = [np.asarray(samples.time, float) / t_factor]
+    columns = [ex.time]
     for res in results:
         for comp, _, vals in res.components:
             names.append(f".{model}.{analysis}.{res.name}.{comp}")
             columns.append(vals)
     order = np.arange(len(names))
-    if shuffle_seed is not None:
-        order = np.random.default_rng(shuffle_seed).permutation(len(names))
+    if ex.shuffle_seed is not None:
+        order = np.random.default_rng(ex.shuffle_seed).permutation(len(names))
     names = [names[i] for i in order]
     data = np.column_stack([columns[i] for i in order])
 
-    stamp = _date(date)
-    day, clock = stamp.split(" ", 1) if " " in stamp else (stamp, "")
+    day, clock = ex.stamp.split(" ", 1) if " " in ex.stamp else (ex.stamp, "")
     head = [
         f'"Adams View model name: {model}"',
         f'\t"{day[:8]}"\t"{day[8:]} {clock}      "',
@@ -386,44 +444,13 @@ def write_spreadsheet(
     head.append("\t".join(f'"{n}"' for n in names))
     sep = np.full(len(names), "\t", dtype=object).astype(str)
     sep[-1] = "\n"
-    text = "\n".join(head) + "\n" + _block(data, "%.16e", sep)
-    write_atomic(path, text)
+    return "\n".join(head) + "\n" + _block(data, "%.16e", sep)
 
 
-def write_xrf(
-    samples,
-    robot,
-    path,
-    *,
-    mapping=None,
-    units: Mapping[str, str] | None = None,
-    cm_offsets: Mapping | None = None,
-    shuffle_seed: int | None = None,
-    model: str = "model",
-    analysis: str = "Last_Run",
-    date: str | None = None,
-) -> None:
-    """Write an Adams XRF results file (``.res``), as Adams Solver does.
-
-    ``<Results xmlns="http://www.mscsoftware.com/:xrf10">`` with a ``<Bibliography>``, one
-    ``<Analysis>`` holding ``<ModelInfo>``, ``<Units angle= length= mass= time=>``, the
-    ``<StepMap>`` of ``<Entity name= entity= entType= objectId=>`` elements whose
-    ``<Component name= unitsValue= id=>`` give each value's position, then three ``<Data>``
-    blocks: ``modelInput_001`` (one ``input`` step, values before assembly: zeros here),
-    ``initialConditions_001`` (the state at the first time) and ``dynamic_001`` (one
-    ``dynamic`` step per sample), values whitespace-separated, 6 to a line, ``%.17g``.
-    Component ids run as in Adams: the time, then the parts' positions, then their
-    velocities, then their accelerations, then the force results; ``shuffle_seed``
-    permutes them (and the order of the entities) instead.
-
-    samples, robot : the trajectory and its robot.  mapping, units, cm_offsets : see
-    :func:`export_results`.  path : written atomically.
-    """
-    results, system, _ = export_results(
-        samples, robot, mapping=mapping, units=units, cm_offsets=cm_offsets
-    )
+def _xrf_text(ex: _Export) -> str:
+    """The text of :func:`write_xrf`."""
+    results, system, stamp = ex.results, ex.system, ex.stamp
     spell = _unit_strings(system)
-    t_factor = system.factor("time")
 
     # ids in Adams's order: positions, velocities, accelerations, forces
     stage = {
@@ -438,15 +465,14 @@ def write_xrf(
     slots.sort()
     ids = {(r, c): k + 2 for k, (_, r, c) in enumerate(slots)}
     entity_order = list(range(len(results)))
-    if shuffle_seed is not None:
-        rng = np.random.default_rng(shuffle_seed)
+    if ex.shuffle_seed is not None:
+        rng = np.random.default_rng(ex.shuffle_seed)
         perm = rng.permutation(len(slots)) + 2
         ids = {key: int(perm[k]) for k, key in enumerate(ids)}
         entity_order = [int(i) for i in rng.permutation(len(results))]
     m = len(slots) + 1
-    n = samples.n_samples
-    values = np.empty((n, m))
-    values[:, 0] = np.asarray(samples.time, float) / t_factor
+    values = np.empty((len(ex.time), m))
+    values[:, 0] = ex.time
     for (r, c), k in ids.items():
         values[:, k - 1] = results[r].components[c][2]
 
@@ -454,8 +480,8 @@ def write_xrf(
         '<?xml version="1.0" encoding="UTF-8"?>',
         '<Results xmlns="http://www.mscsoftware.com/:xrf10">',
         "<Bibliography>",
-        f'<File URI="file://{Path(path).name}" schema="xrf" version="2.0.0.0" '
-        f'publicationDate="{_date(date)}" />',
+        f'<File URI="file://{ex.path.name}" schema="xrf" version="2.0.0.0" '
+        f'publicationDate="{stamp}" />',
         '<Corporation author="MSC.Software" URI="http://www.mscsoftware.com/" />',
         '<Author user="sixdof_id" name="-unknown name-" />',
         '<Revision version="1" derivedFrom="-unknown-">',
@@ -464,12 +490,12 @@ def write_xrf(
         "</Comment>",
         "</Revision>",
         "</Bibliography>",
-        f"<Analysis name={quoteattr(analysis)} executionDate={quoteattr(_date(date))} "
+        f"<Analysis name={quoteattr(ex.analysis)} executionDate={quoteattr(stamp)} "
         'Solver="sixdof_id (Adams XRF layout)"  script="-unknown-">',
         "<Bibliography>",
         '<Application name="sixdof_id" version="0" />',
         "</Bibliography>",
-        f"<ModelInfo title={quoteattr('Adams View model name: ' + model)} "
+        f"<ModelInfo title={quoteattr('Adams View model name: ' + ex.model)} "
         'creationDate="-unknown-" checksum="-unknown-" />',
     ]
     mass = system.units.get("mass", "kg")
@@ -518,4 +544,8 @@ def write_xrf(
     text += "</Data>\n"
     text += '<TerminationStatus runTermObject="" runStatus="Successful" />\n'
     text += "</Analysis>\n</Results>\n"
-    write_atomic(path, text)
+    return text
+
+
+#: format name of :func:`write_adams` → the function that renders the file's text
+_RENDERERS = {"spreadsheet": _spreadsheet_text, "xrf": _xrf_text}
