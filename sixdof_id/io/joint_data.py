@@ -500,36 +500,37 @@ def prepare(data: JointData, cutoff: float | None = None, *, filter_=True) -> Jo
             return x
 
     qf = lp(data.q)
-    dq = np.gradient(qf, t, axis=0)
-    qd, qd_how = _logged_or_derived(
-        data.qd,
-        dq,
-        lp,
-        notes,
+    chain = [qf]  # q, q̇, q̈: each the logged signal or the derivative of the one before
+    for key, check in _DERIVATIVES.items():
+        derived = np.gradient(chain[-1], t, axis=0)
+        chosen, deriv[key] = _logged_or_derived(getattr(data, key), derived, lp, notes, **check)
+        chain.append(chosen)
+    _, qd, qdd = chain
+    return JointData(
+        data.time, data.joint_names, qf, data.tau, qd, qdd, data.source, fc, notes, deriv
+    )
+
+
+#: the derivatives :func:`prepare` fills, in order, and the wording and tolerance of the
+#: check of a logged one against the derivative of the signal before it
+_DERIVATIVES = {
+    "qd": dict(
         tol=VELOCITY_AGREEMENT,
         what="velocities",
         of="positions",
         derived_how="d/dt of the filtered positions",
         fmt="{:.0f}",
         rejected=" (over {limit}: wrong units or another signal?); derived ones used",
-    )
-    dv = np.gradient(qd, t, axis=0)
-    qdd, qdd_how = _logged_or_derived(
-        data.qdd,
-        dv,
-        lp,
-        notes,
+    ),
+    "qdd": dict(
         tol=ACCELERATION_AGREEMENT,
         what="accelerations",
         of="velocities",
         derived_how="d/dt of the velocities",
         fmt="{:.1f}",
         rejected=" (over {limit}); not trusted, derived ones used",
-    )
-    deriv.update(qd=qd_how, qdd=qdd_how)
-    return JointData(
-        data.time, data.joint_names, qf, data.tau, qd, qdd, data.source, fc, notes, deriv
-    )
+    ),
+}
 
 
 def _logged_or_derived(logged, derived, lp, notes, *, tol, what, of, derived_how, fmt, rejected):
