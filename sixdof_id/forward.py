@@ -160,16 +160,21 @@ def velocity_terms(pi: np.ndarray, A: np.ndarray, omega: np.ndarray) -> np.ndarr
     return np.concatenate([f, n], axis=-1)
 
 
+def _psi_blocks(pi: np.ndarray, L: np.ndarray, A: np.ndarray | None = None) -> np.ndarray:
+    """B_kᵀ·M_x,k·B_k per part, shape (n, n_parts, 7, 7)."""
+    from .quaternion import rotation_from_quaternion
+
+    A = rotation_from_quaternion(L) if A is None else A
+    B = velocity_map(L)  # (n, np, 6, 7)
+    return np.swapaxes(B, -1, -2) @ spatial_inertia(np.asarray(pi)[None], A) @ B
+
+
 def generalized_mass(pi: np.ndarray, L: np.ndarray, A: np.ndarray | None = None) -> np.ndarray:
     """ψ(q) = diag_k(B_kᵀ·M_x,k·B_k), shape (n, 7·n_parts, 7·n_parts).
 
     pi (n_parts, 10); L (n, n_parts, 4); A (n, n_parts, 3, 3) (default A(Λ))."""
-    from .quaternion import rotation_from_quaternion
-
     L = np.asarray(L, dtype=float)
-    A = rotation_from_quaternion(L) if A is None else A
-    B = velocity_map(L)  # (n, np, 6, 7)
-    psi_k = np.swapaxes(B, -1, -2) @ spatial_inertia(pi[None], A) @ B  # (n, np, 7, 7)
+    psi_k = _psi_blocks(pi, L, A)
     n, nparts = L.shape[:2]
     out = np.zeros((n, COORDS_PER_PART * nparts, COORDS_PER_PART * nparts))
     for k in range(nparts):
@@ -232,10 +237,11 @@ class ForwardResult:
     at that sample.  kept : (n, n_rows) the rows kept in the solve.  dropped_rows : names
     of rows dropped at any sample (redundant).  dropped_joints : the joints left out of the
     constraint set, their loads applied instead.  unique : whether λ is unique (no
-    redundant row); ambiguous_rows : the rows whose λ is not (the left null space).
+    redundant row); ambiguous_rows : the rows whose λ is not (the support of the left
+    null space, at one sample of each pattern of dropped rows).
     wrenches : joint name → (force (n, 3) N, moment (n, 3) N·m) on its I part about its
     I-marker origin, from λ (for ambiguous rows: one of many distributions).
-    rank : (n,) rank of Φ_q.  dof : (n,) 7·n_parts − rank.
+    rank : (n,) rank of Φ_q (the rows kept).  dof : (n,) 7·n_parts − rank.
     residual : (n,) ‖K·x − rhs‖ / (‖K‖·‖x‖ + ‖rhs‖) of the solved system.
     constraint_residual : (n,) ‖Φ_q·q̈ − ζ‖ / (‖Φ_q‖·‖q̈‖ + ‖ζ‖) over every row, dropped
     ones included (they hold where the redundancy is structural).
@@ -263,7 +269,7 @@ class ForwardResult:
         if self.unique:
             return "q̈ and λ are unique: Φ_q has full row rank"
         return (
-            f"q̈ is unique; λ is not: {len(self.dropped_rows)} redundant row(s) were dropped "
+            f"q̈ is unique; λ is not unique: {len(self.dropped_rows)} redundant row(s) were dropped "
             "(λ = 0 there), and the multipliers of "
             + ", ".join(self.ambiguous_rows)
             + " are one of infinitely many solutions"
@@ -341,16 +347,14 @@ def forward(
 
     # ψ, κ
     A, L, om = state.A, state.L, state.omega
-    B = velocity_map(L)  # (n, np, 6, 7)
-    Bt = np.swapaxes(B, -1, -2)
-    Mx = spatial_inertia(pis[None], A)
+    Bt = np.swapaxes(velocity_map(L), -1, -2)  # (n, np, 7, 6)
     g = np.asarray(mech.gravity, dtype=float)
     hw = np.einsum("npij,pj->npi", A, pis[:, 1:4])
     Qx = applied_wrenches(mech, state, applied, loads)
     Qx[..., :3] += pis[None, :, 0, None] * g
     Qx[..., 3:] += np.cross(hw, g)
     kappa_k = np.einsum("npij,npj->npi", Bt, Qx - velocity_terms(pis[None], A, om))
-    psi_k = Bt @ Mx @ B
+    psi_k = _psi_blocks(pis, L, A)
 
     # constraint rows, redundant ones dropped per sample
     Pq = asm.jacobian(state)
@@ -358,7 +362,14 @@ def forward(
     m = asm.n_rows
     rs, cs = asm.scales()
     kept = independent_rows(Pq, L, asm.n_joint_rows, rs, cs, tol)
-    diag = asm.diagnose_rank(state, Phi_q=Pq, tol=tol)
+    rank = kept.sum(axis=1)
+    unique = bool(kept.all())
+    ambiguous: list[str] = []
+    if not unique:  # the left null space at one sample of each pattern of dropped rows
+        _, first = np.unique(kept, axis=0, return_index=True)
+        idx = np.sort(first)[:64]
+        sub = MechanismState(state.r[idx], L[idx], state.v[idx], om[idx])
+        ambiguous = asm.diagnose_rank(sub, Phi_q=Pq[idx], tol=tol).ambiguous_rows
     Pk = np.where(kept[:, :, None], Pq, 0.0)
 
     N = nq + m
@@ -401,11 +412,11 @@ def forward(
         row_names=list(asm.row_names),
         dropped_rows=[asm.row_names[i] for i in np.flatnonzero(~kept.all(axis=0))],
         dropped_joints=[j for j in joint_names if j in drop],
-        unique=diag.full_rank,
-        ambiguous_rows=list(diag.ambiguous_rows),
+        unique=unique,
+        ambiguous_rows=list(ambiguous),
         wrenches=asm.wrenches(state, lam),
-        rank=diag.rank,
-        dof=diag.dof,
+        rank=rank,
+        dof=nq - rank,
         residual=residual,
         constraint_residual=cr / np.where(cr_scale > 0, cr_scale, 1.0),
         part_names=[p.name for p in mech.parts],
