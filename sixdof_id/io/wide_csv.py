@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from sixdof_id.io import DataError
+from sixdof_id.io.units import COLUMN_KINDS
 from sixdof_id.model import ConfigError
 from sixdof_id.quaternion import quat_wxyz_from_xyzw
 from sixdof_id.samples import GROUPS, Samples
@@ -53,29 +54,6 @@ QUAT_SILENT_TOL = 1e-6
 QUAT_MAX_TOL = 1e-3
 #: rows per chunk of :func:`iter_wide_csv`
 DEFAULT_CHUNKSIZE = 100_000
-#: unit kinds accepted as keys of ``data.units`` (those of :func:`sixdof_id.io.units.factor`)
-UNIT_KINDS = (
-    "length",
-    "angle",
-    "force",
-    "moment",
-    "time",
-    "velocity",
-    "acceleration",
-    "angular_velocity",
-    "angular_acceleration",
-)
-#: SI unit of each kind, for messages
-_SI = {"time": "s", "length": "m", "angle": "rad", "force": "N"}
-#: unit kind of each measured group, and its derivation from the base kinds when the
-#: kind itself is not in ``data.units`` (a consistent unit system, as in Adams)
-_GROUP_UNITS: dict[str, tuple[str, tuple[tuple[str, int], ...]]] = {
-    "force": ("force", (("force", 1),)),
-    "moment": ("moment", (("force", 1), ("length", 1))),
-    "acc": ("acceleration", (("length", 1), ("time", -2))),
-    "omega": ("angular_velocity", (("angle", 1), ("time", -1))),
-    "omegadot": ("angular_acceleration", (("angle", 1), ("time", -2))),
-}
 #: cell texts read as NaN (then reported as not finite) rather than as non-numeric
 _NAN_SPELLINGS = ("nan", "NaN", "NAN", "-nan", "-NaN", "-NAN", "+nan", "+NaN", "+NAN")
 _COMPRESSED = {".gz": "gzip", ".bz2": "bz2", ".xz": "lzma"}
@@ -879,7 +857,7 @@ class _WideReader:
         self._check_magnitudes(target, offset)
         if self.factors:  # in place: the arrays are this reader's own
             t *= self.factors["time"]
-            for group in _GROUP_UNITS:
+            for group in COLUMN_KINDS:
                 if self.factors[group] != 1.0:
                     arrays[group] *= self.factors[group]
         self.rows += n
@@ -898,7 +876,7 @@ class _WideReader:
 
         factors = self.factors or {}
         cols = [(self.layout.time, target[self.layout.time], factors.get("time", 1.0))]
-        for group in _GROUP_UNITS:
+        for group in COLUMN_KINDS:
             for names in self.layout.names[group]:
                 cols += [(c, target[c], factors.get(group, 1.0)) for c in names]
         bad = first_too_large(cols)
