@@ -396,8 +396,8 @@ def test_four_bar_generator_is_consistent():
 
 @pytest.mark.parametrize("last", ["inline", "revolute"])
 def test_four_bar_forward_reproduces_the_generator(last):
-    """r̈, ω̇ of every part to 1e-10 relative, and the in-plane pin forces to 1e-9
-    relative.  With J4 ``inline`` the 17 rows are independent: λ is unique and the
+    """r̈, ω̇ of every part to 1e-12 relative (measured 1e-15), and the in-plane pin
+    forces to 1e-12 relative (measured 1.5e-15).  With J4 ``inline`` the 17 rows are independent: λ is unique and the
     out-of-plane reactions are 0 (1e-9 of the in-plane ones); with J4 a revolute J4's
     point_z, dot1_zx, dot1_zy are dropped, q̈ is the same and λ is flagged not unique."""
     gen, state, loads = four_bar_run()
@@ -405,13 +405,13 @@ def test_four_bar_forward_reproduces_the_generator(last):
     acc = np.concatenate([gen["origin_a"], np.zeros(gen["origin_a"].shape[:-1] + (1,))], -1)
     wd = np.zeros_like(acc)
     wd[..., 2] = gen["alphadd"]
-    assert _relerr(out.acc, acc) < 1e-10
-    assert _relerr(out.omegadot, wd) < 1e-10
+    assert _relerr(out.acc, acc) < 1e-12
+    assert _relerr(out.omegadot, wd) < 1e-12
     assert out.residual.max() < 1e-14 and out.constraint_residual.max() < 1e-12
     assert np.all(out.dof == 1)
     F_gen = gen["F"]
     F_fw = np.stack([out.wrenches[j][0] for j in ("J1", "J2", "J3", "J4")], 1)
-    assert _relerr(F_fw[..., :2], F_gen) < 1e-9
+    assert _relerr(F_fw[..., :2], F_gen) < 1e-12
     if last == "inline":
         assert out.unique and out.dropped_rows == [] and out.ambiguous_rows == []
         T_fw = np.stack([out.wrenches[j][1] for j in ("J1", "J2", "J3", "J4")], 1)
@@ -522,9 +522,9 @@ def robot_mechanism(robot) -> Mechanism:
 @pytest.mark.parametrize("motion", ["paper", "multisine"])
 def test_paper_robot_forward_matches_the_generator_and_the_dense_solve(paper_robot, motion):
     """Forward solve with the generated actuator torques τ_j = M_j·u_j: the centroid
-    accelerations and ω̇ of ``simulate`` (Newton–Euler) to 1e-9 relative, q̈ of
-    ``dynamics.forward_solve_dense`` to 1e-9, the hinge forces to 1e-9 and the hinge moments
-    orthogonal to the axes to 1e-9 (relative to the largest)."""
+    accelerations and ω̇ of ``simulate`` (Newton–Euler) to 1e-10 relative (measured
+    2e-12), q̈ of ``dynamics.forward_solve_dense`` to 1e-10, the hinge forces and the hinge
+    moments orthogonal to the axes to 1e-11 of the largest (measured 1e-13)."""
     from sixdof_id import dynamics as dy
 
     mot = sim.paper_motion() if motion == "paper" else sim.multisine_motion(6, seed=4)
@@ -541,17 +541,17 @@ def test_paper_robot_forward_matches_the_generator_and_the_dense_solve(paper_rob
     }
     out = fw.forward(mech, state, loads)
     assert out.unique and np.all(out.dof == rob.n_bodies)
-    assert _relerr(out.acc, s.acc) < 1e-9
-    assert _relerr(out.omegadot, s.omegadot) < 1e-9
+    assert _relerr(out.acc, s.acc) < 1e-10
+    assert _relerr(out.omegadot, s.omegadot) < 1e-10
     K, rhs = dy.assemble_eq66(rob, case.state, s.moment)
     qdd, _ = dy.forward_solve_dense(K, rhs, 7 * rob.n_bodies)
-    assert _relerr(out.qddot, qdd) < 1e-9
+    assert _relerr(out.qddot, qdd) < 1e-10
     for k, j in enumerate(rob.joints):
         F, T = out.wrenches[j.name]
         c = j.child_index
-        np.testing.assert_allclose(F, s.force[:, c], rtol=0, atol=1e-9 * np.abs(s.force).max())
+        np.testing.assert_allclose(F, s.force[:, c], rtol=0, atol=1e-11 * np.abs(s.force).max())
         Tm = s.moment[:, c] - tau[:, k, None] * u[:, k]
-        np.testing.assert_allclose(T, Tm, rtol=0, atol=1e-9 * np.abs(s.moment).max())
+        np.testing.assert_allclose(T, Tm, rtol=0, atol=1e-11 * np.abs(s.moment).max())
 
 
 # ---------------------------------------------------------------------------------------
