@@ -23,6 +23,8 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .options import SolveOptions
+
 #: output file suffix per --format
 SUFFIX = {"json": ".json", "csv": ".csv", "markdown": ".md", "table": ".txt"}
 #: diagnostics copied into the summary (keys of SolveResult.diagnostics())
@@ -54,19 +56,11 @@ class RunRecord:
 
 
 @dataclass
-class BatchOptions:
-    """The solve options of a batch (those of ``sixdof-id solve``)."""
+class BatchOptions(SolveOptions):
+    """The options of a batch: those of ``sixdof-id solve`` (:class:`SolveOptions`), the
+    format of each result file and the ``--expect`` reference with its tolerances."""
 
     fmt: str = "json"
-    times: list | None = None
-    times_spec: str | None = None
-    method: str | None = None
-    form: str = "dot"
-    engine: str = "fast"
-    noise_model: str = "none"
-    filter_hz: object = None
-    filter_order: int = 4
-    chunk_rows: int | None = None
     reference: dict | None = None
     rtol: float = 1e-6
     atol: float = 0.0
@@ -174,20 +168,8 @@ def _solve_into(robot, data, output, opts: BatchOptions, rec: RunRecord) -> None
     from .atomic import write_atomic
     from .solve import solve_file
 
-    result = solve_file(
-        robot,
-        data,
-        times=opts.times,
-        times_spec=opts.times_spec,
-        method=opts.method,
-        form=opts.form,
-        engine=opts.engine,
-        noise_model=opts.noise_model,
-        filter_hz=opts.filter_hz,
-        filter_order=opts.filter_order,
-        chunk_rows=opts.chunk_rows,
-        keep_samples=None if opts.fmt == "json" else report.MAX_LAMBDA_TABLES,
-    )
+    keep = None if opts.fmt == "json" else report.MAX_LAMBDA_TABLES
+    result = solve_file(robot, data, opts, keep_samples=keep)
     if opts.fmt == "json":
         write_atomic(output, result.write_json)
     else:

@@ -17,7 +17,15 @@ from pathlib import Path
 
 import click
 
-from .cli_options import FINITE, NON_NEGATIVE, POSITIVE, FiniteFloat, solve_options  # noqa: F401
+from .cli_options import (  # noqa: F401
+    CONSTRAINTS_OPTION,
+    FINITE,
+    NON_NEGATIVE,
+    POSITIVE,
+    FiniteFloat,
+    format_option,
+    solve_options,
+)
 
 EXIT_EXPECT_FAILED = 1
 EXIT_USAGE = 2
@@ -367,13 +375,7 @@ def info(config):
 @click.argument("config", type=click.Path(dir_okay=False))
 @click.argument("data", type=click.Path(dir_okay=False, allow_dash=True))
 @solve_options
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["table", "csv", "json", "markdown"]),
-    default="table",
-    show_default=True,
-)
+@format_option("table", "csv", "json", "markdown")
 @click.option("--output", "-o", help="Write the result here (atomically); '-' for stdout.")
 @click.option(
     "--series",
@@ -389,33 +391,15 @@ def info(config):
     help="principal: m and J11 J22 J33 at known centroids and axes; full: all ten inertial "
     "parameters of every part (the default for mechanism configs).",
 )
-def solve(
-    config,
-    data,
-    time_,
-    times,
-    method,
-    form,
-    fmt,
-    output,
-    expect,
-    rtol,
-    atol,
-    engine,
-    noise_model,
-    filter_,
-    filter_order,
-    chunk_rows,
-    params,
-    series,
-):
+def solve(config, data, solve_args, fmt, output, params, series):
     """Identify masses, inertias and constraint multipliers from measured DATA."""
     from . import report
     from .solve import solve_file
 
-    if time_ and times:
+    if solve_args.time_ and solve_args.times:
         raise UserError("--time and --times are exclusive; give one of them")
     robot = _load_robot(config, mechanism=True)
+    expect = solve_args.expect
     reference = _read_expect(expect) if expect else None
     protect = [config, data, expect]
     if output is not None and not output.strip():
@@ -426,10 +410,8 @@ def solve(
     if params == "full" or not hasattr(robot, "bodies"):  # every part's ten parameters
         from .cli_import import solve_full_command
 
-        return solve_full_command(
-            robot, data, time_, times, fmt, output, protect, reference, expect, rtol, atol
-        )
-    filter_hz = _filter_option(filter_)
+        return solve_full_command(robot, data, solve_args, fmt, output, protect, reference)
+    options = solve_args.job_options()
     if series:
         series_target = _series_option(series, protect + ([output] if to_file else []))
     keep_all = fmt == "json" or bool(series)
@@ -439,15 +421,7 @@ def solve(
         solve_file,
         robot,
         data,
-        times=list(time_) or None,
-        times_spec=times,
-        method=method,
-        form=form,
-        engine=engine,
-        noise_model=noise_model,
-        filter_hz=filter_hz,
-        filter_order=filter_order,
-        chunk_rows=chunk_rows,
+        options,
         keep_samples=None if keep_all else report.MAX_LAMBDA_TABLES,
         progress=progress,
     )
@@ -472,7 +446,7 @@ def solve(
                 click.echo(text, nl=False)
     out = {"parameters": [e.record() for e in result.identification.estimates]}
     if reference is not None:
-        check_expected(out, reference, rtol, atol, expect)
+        check_expected(out, reference, solve_args.rtol, solve_args.atol, expect)
 
 
 #: an --expect file is parsed whole up to this size; of a larger one (a long run's full
@@ -530,10 +504,6 @@ def _read_expect(expect: str) -> dict:
         ) from None
     _run(report.expected_records, reference, expect)
     return reference
-
-
-#: rows per chunk when streaming long records
-STREAM_CHUNK_ROWS = 50_000
 
 
 def _series_option(path: str, protect: list[str]) -> Path:
@@ -717,9 +687,7 @@ def simulate(config, output, duration, rate, motion, seed, amplitude, accelerati
 @main.command()
 @click.argument("config", type=click.Path(dir_okay=False))
 @click.argument("data", type=click.Path(dir_okay=False, allow_dash=True))
-@click.option(
-    "--constraints", "form", type=click.Choice(["dot", "paper"]), default="dot", show_default=True
-)
+@CONSTRAINTS_OPTION
 @click.option(
     "--noise",
     "noise",
@@ -770,9 +738,7 @@ def check(config, data, form, noise):
     show_default=True,
     help="Samples used for the identification: 'all' or START:STOP:STEP.",
 )
-@click.option(
-    "--constraints", "form", type=click.Choice(["dot", "paper"]), default="dot", show_default=True
-)
+@CONSTRAINTS_OPTION
 def plot(config, data, output, times, form):
     """Plot the measured groups, the identified parameters and the residuals (PNG files)."""
     from .plot import PlotUnavailable, plot_command_impl

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import click
 
-from .cli_options import solve_options
+from .cli_options import format_option, solve_options
 
 
 @click.command("batch")
@@ -40,42 +40,19 @@ from .cli_options import solve_options
     "dask extra and a file system shared with the workers.",
 )
 @solve_options
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["json", "csv", "markdown", "table"]),
-    default="json",
-    show_default=True,
-    help="Format of each result file (.json, .csv, .md, .txt).",
+@format_option(
+    "json", "csv", "markdown", "table", help="Format of each result file (.json, .csv, .md, .txt)."
 )
-def batch_command(
-    config,
-    data,
-    output_dir,
-    workers,
-    scheduler,
-    time_,
-    times,
-    method,
-    form,
-    fmt,
-    expect,
-    rtol,
-    atol,
-    engine,
-    noise_model,
-    filter_,
-    filter_order,
-    chunk_rows,
-):
+def batch_command(config, data, output_dir, workers, scheduler, solve_args, fmt):
     """Solve many DATA files (paths or globs) with one CONFIG: one result per file in
     --output-dir, a summary table, exit 1 if any run failed or drifted."""
     from . import batch as bt
-    from .cli import EXIT_EXPECT_FAILED, UserError, _filter_option, _load_robot, _read_expect, _run
+    from .cli import EXIT_EXPECT_FAILED, UserError, _load_robot, _read_expect, _run
 
-    if time_ and times:
+    if solve_args.time_ and solve_args.times:
         raise UserError("--time and --times are exclusive; give one of them")
     _load_robot(config)  # a bad config is one sentence before any work
+    expect, rtol, atol = solve_args.expect, solve_args.rtol, solve_args.atol
     reference = _read_expect(expect) if expect else None
     if reference is not None:
         from .report import compare_expected
@@ -96,20 +73,8 @@ def batch_command(
                 f"{out_dir / nm}: refusing to overwrite an input file; choose another "
                 "--output-dir or --format"
             )
-    opts = bt.BatchOptions(
-        fmt=fmt,
-        times=list(time_) or None,
-        times_spec=times,
-        method=method,
-        form=form,
-        engine=engine,
-        noise_model=noise_model,
-        filter_hz=_filter_option(filter_),
-        filter_order=filter_order,
-        chunk_rows=chunk_rows,
-        reference=reference,
-        rtol=rtol,
-        atol=atol,
+    opts = solve_args.job_options(
+        bt.BatchOptions, fmt=fmt, reference=reference, rtol=rtol, atol=atol
     )
     if workers is None:
         try:

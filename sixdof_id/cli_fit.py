@@ -15,20 +15,25 @@ from pathlib import Path
 
 import click
 
+from .cli_options import format_option
 
-def _float_or_auto(name):
-    def convert(ctx, param, value):
-        if value is None or value == "auto":
-            return value
-        try:
-            v = float(value)
-        except ValueError:
-            raise click.BadParameter(f"expected 'auto' or a number, got {value!r}") from None
-        if not (math.isfinite(v) and v > 0):
-            raise click.BadParameter(f"expected a positive number, got {value!r}")
-        return v
 
-    return convert
+def _float_or_auto(ctx, param, value):
+    """Callback: 'auto' (or None) as given, else a positive finite float."""
+    if value is None or value == "auto":
+        return value
+    try:
+        v = float(value)
+    except ValueError:
+        raise click.BadParameter(f"expected 'auto' or a number, got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise click.BadParameter(f"expected a positive number, got {value!r}")
+    return v
+
+
+def _auto_or_positive(name: str, help: str):
+    """An option that takes 'auto' (the default) or a positive finite number."""
+    return click.option(name, default="auto", show_default=True, callback=_float_or_auto, help=help)
 
 
 @click.command("fit")
@@ -61,19 +66,11 @@ def _float_or_auto(name):
 @click.option(
     "--spring/--no-spring", default=False, show_default=True, help="Parallel stiffness k·q."
 )
-@click.option(
-    "--v0",
-    default="auto",
-    show_default=True,
-    callback=_float_or_auto("v0"),
-    help="Coulomb smooth-sign velocity (rad/s), or 'auto' (chosen on the training data).",
+@_auto_or_positive(
+    "--v0", "Coulomb smooth-sign velocity (rad/s), or 'auto' (chosen on the training data)."
 )
-@click.option(
-    "--cutoff",
-    default="auto",
-    show_default=True,
-    callback=_float_or_auto("cutoff"),
-    help="Low-pass cut-off (Hz) before differentiating, or 'auto' (from the spectrum).",
+@_auto_or_positive(
+    "--cutoff", "Low-pass cut-off (Hz) before differentiating, or 'auto' (from the spectrum)."
 )
 @click.option(
     "--prior-weight",
@@ -83,13 +80,7 @@ def _float_or_auto(name):
     help="Consistent fit: weak pull of every inertial parameter toward the prior (0: only "
     "in the data's null space).",
 )
-@click.option(
-    "--format",
-    "fmt",
-    type=click.Choice(["table", "json", "csv", "markdown"]),
-    default="table",
-    show_default=True,
-)
+@format_option("table", "json", "csv", "markdown")
 @click.option("--output", "-o", help="Write the report here (atomically).")
 @click.option("--plot", "plot_prefix", help="Write PREFIX-torques.png and PREFIX-parameters.png.")
 def fit_command(

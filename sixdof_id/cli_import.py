@@ -115,16 +115,17 @@ def import_command(model, output):
         click.echo(f"constraints: {res['diagnosis']['message']}", err=True)
 
 
-def solve_full_command(
-    robot, data, time_, times, fmt, output, protect, reference, expect, rtol, atol
-):
+def solve_full_command(robot, data, solve_args, fmt, output, protect, reference):
     """The ``solve --params full`` branch of the ``solve`` command (and every mechanism
-    config): all ten parameters of every part, rendered like ``solve``'s results."""
+    config): all ten parameters of every part, rendered like ``solve``'s results.
+    solve_args : the command's ``cli_options.SolveArgs`` (its times and ``--expect``
+    tolerances are used here); reference : the ``--expect`` JSON, or None."""
     from . import report
     from .cli import _run, _stdout_console, check_expected, write_output
     from .identify_parts import solve_full
 
-    result = _run(solve_full, robot, data, times=list(time_) or None, times_spec=times)
+    times = list(solve_args.time_) or None
+    result = _run(solve_full, robot, data, times=times, times_spec=solve_args.times)
     out = result.to_dict()
     to_file = bool(output) and output != "-"
     if fmt == "table" and not to_file:
@@ -136,4 +137,4 @@ def solve_full_command(
         else:
             click.echo(text, nl=False)
     if reference is not None:
-        check_expected(out, reference, rtol, atol, expect)
+        check_expected(out, reference, solve_args.rtol, solve_args.atol, solve_args.expect)

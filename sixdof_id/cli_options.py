@@ -1,15 +1,22 @@
-"""Option types and the option list shared by ``solve`` and ``batch``.
+"""Option types and the options shared by several commands.
 
 One list, one meaning: ``batch`` runs the ``solve`` job on many files, so the options that
-choose the identification are declared once here.  Imports click and the standard library
-only (``sixdof-id --help`` stays light).
+choose the identification are declared once here (:data:`SOLVE_OPTIONS`), and the command
+receives them as one :class:`SolveArgs`, which maps them onto the library's
+:class:`~sixdof_id.options.SolveOptions`.  Also ``--constraints`` (solve, batch, check,
+plot) and the ``--format`` of the reports.  Imports click, the standard library and
+``options`` (standard library only), so ``sixdof-id --help`` stays light.
 """
 
 from __future__ import annotations
 
+import functools
 import math
+from types import SimpleNamespace
 
 import click
+
+from .options import DEFAULT_ENGINE, ENGINES, FORMS, SolveOptions
 
 
 # ---------------------------------------------------------------------------------------
@@ -43,6 +50,24 @@ NON_NEGATIVE = FiniteFloat(0.0)
 POSITIVE = FiniteFloat(0.0, strict=True)
 
 
+#: ``--constraints``: the rotation-constraint form (SPEC §4)
+CONSTRAINTS_OPTION = click.option(
+    "--constraints", "form", type=click.Choice(FORMS), default=FORMS[0], show_default=True
+)
+
+
+def format_option(*formats: str, help: str | None = None):
+    """``--format`` (``fmt``): one of ``formats``, the first the default."""
+    return click.option(
+        "--format",
+        "fmt",
+        type=click.Choice(formats),
+        default=formats[0],
+        show_default=True,
+        help=help,
+    )
+
+
 #: the identification options of ``solve``, shared by ``batch``
 SOLVE_OPTIONS = [
     click.option(
@@ -54,13 +79,7 @@ SOLVE_OPTIONS = [
         type=click.Choice(["paper", "lsq"]),
         help="Default: paper for one sample, lsq for several.",
     ),
-    click.option(
-        "--constraints",
-        "form",
-        type=click.Choice(["dot", "paper"]),
-        default="dot",
-        show_default=True,
-    ),
+    CONSTRAINTS_OPTION,
     click.option(
         "--expect",
         type=click.Path(dir_okay=False),
@@ -83,8 +102,8 @@ SOLVE_OPTIONS = [
     ),
     click.option(
         "--engine",
-        type=click.Choice(["fast", "dense"]),
-        default="fast",
+        type=click.Choice(ENGINES),
+        default=DEFAULT_ENGINE,
         show_default=True,
         help="fast: linear-time tree sweeps; dense: 78×78 reference solves.",
     ),
@@ -115,8 +134,43 @@ SOLVE_OPTIONS = [
 ]
 
 
+class SolveArgs(SimpleNamespace):
+    """The parsed :data:`SOLVE_OPTIONS` of one command, by their parameter names
+    (``time_``, ``times``, ``method``, ``form``, ``expect``, ``rtol``, ``atol``, …)."""
+
+    def job_options(self, cls=SolveOptions, **extra) -> SolveOptions:
+        """The library's options (``cls``: :class:`SolveOptions` or a subclass, with the
+        ``extra`` fields): ``--filter`` parsed (UserError, one sentence, if malformed),
+        no ``--time`` → None."""
+        from .cli import _filter_option
+
+        return cls(
+            times=list(self.time_) or None,
+            times_spec=self.times,
+            method=self.method,
+            form=self.form,
+            engine=self.engine,
+            noise_model=self.noise_model,
+            filter_hz=_filter_option(self.filter_),
+            filter_order=self.filter_order,
+            chunk_rows=self.chunk_rows,
+            **extra,
+        )
+
+
 def solve_options(f):
-    """Apply :data:`SOLVE_OPTIONS` to a click command (in the order listed)."""
+    """Apply :data:`SOLVE_OPTIONS` to a click command (in the order listed); the command
+    receives their values as one argument, ``solve_args`` (a :class:`SolveArgs`)."""
+    names: list[str] = []
+
+    @functools.wraps(f)
+    def command(*args, **kwargs):
+        solve_args = SolveArgs(**{name: kwargs.pop(name) for name in names})
+        return f(*args, solve_args=solve_args, **kwargs)
+
+    command.__click_params__ = list(getattr(f, "__click_params__", []))
+    before = len(command.__click_params__)
     for option in reversed(SOLVE_OPTIONS):
-        f = option(f)
-    return f
+        command = option(command)
+    names.extend(p.name for p in command.__click_params__[before:])
+    return command

@@ -9,7 +9,7 @@ computes λ and the hinge constraint wrenches at every chosen sample, runs the c
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -22,6 +22,7 @@ from .identify import (
     regressors,
     structural_analysis,
 )
+from .options import DEFAULT_ENGINE, SolveOptions, split_options
 from .state import state_from_samples
 
 #: relative data residual ‖Φ_q·q̈ − ζ‖ above which the data do not fit the model
@@ -340,7 +341,7 @@ def solve(
     *,
     method: str | None = None,
     form: str = "dot",
-    engine: str = "dense",
+    engine: str = DEFAULT_ENGINE,
     weights: dict | None = None,
     dof_factor: float = 1.0,
     identification: Identification | None = None,
@@ -351,7 +352,8 @@ def solve(
 
     method : 'paper' or 'lsq'; default 'paper' for one sample, 'lsq' for several.
     form : rotation-constraint form, 'dot' or 'paper' (SPEC §4).
-    engine : 'dense' (reference, batched 78×78 / SVD) or 'fast' (tree sweeps, ``fast``).
+    engine : 'fast' (tree sweeps, ``fast``; the default, as the CLI's) or 'dense'
+        (reference, batched 78×78 / SVD).
     identification : parameters identified elsewhere (the noise-robust path); then only
         the multipliers and checks are computed here.
     check_rtol : relative tolerance of the data check and multiplier residual for noisy
@@ -543,66 +545,53 @@ def _assemble(
     )
 
 
-def run_solve(
-    robot,
-    samples,
-    *,
-    times=None,
-    times_spec: str | None = None,
-    method: str | None = None,
-    form: str = "dot",
-    engine: str = "dense",
-    noise_model: str = "none",
-    filter_hz=None,
-    filter_order: int = 4,
-    **kw,
-) -> SolveResult:
+def run_solve(robot, samples, options: SolveOptions | None = None, **kw) -> SolveResult:
     """Select the sample times (INTERFACES ``--time`` / ``--times``), then :func:`solve`.
 
-    times : list of s, each taken from the data or interpolated between samples.
-    times_spec : 'START:STOP:STEP' or 'all'.  Neither: 1.2 s, or the middle of the data
-        if 1.2 s lies outside it (but every sample when a noise option is given).
-    noise_model : 'none', 'body' or 'chain' (``noise.robust_identify``: orientation fusion
-        and weighted least squares per body, or over the whole chain).
-    filter_hz : None, 'auto' or a low-pass cut-off in Hz (zero-phase Butterworth).
-    With a noise option the parameters are identified from every sample in the span of
-    the chosen times, and the multipliers and checks use the fused/filtered samples with a
+    options : the :class:`~sixdof_id.options.SolveOptions` (default: all defaults); its
+        fields may also be given, or overridden, as keywords (``times_spec="all"``).  The
+        other keywords go to :func:`solve`.  ``chunk_rows`` is not used here.
+    With a noise option (``noise_model`` or ``filter_hz``) and no times, every sample is
+    chosen; the parameters are then identified from every sample in the span of the
+    chosen times, and the multipliers and checks use the fused/filtered samples with a
     noise-aware tolerance.
     """
     from .io import DataError
     from .io.resample import default_time, parse_times_option, select_times
 
-    robust = noise_model != "none" or filter_hz is not None
-    if robust and times is None and times_spec is None:
-        times_spec = "all"
-    if times_spec is not None and times_spec.strip().lower() == "all":
+    opts, kw = split_options(options, kw)
+    every = opts.every_sample or (opts.robust and opts.times is None and opts.times_spec is None)
+    if every:
         selected = samples
-    elif times_spec is not None:
-        grid = parse_times_option(times_spec, float(samples.time[0]), float(samples.time[-1]))
-        selected = select_times(samples, grid)
+    elif opts.times_spec is not None:
+        first, last = float(samples.time[0]), float(samples.time[-1])
+        selected = select_times(samples, parse_times_option(opts.times_spec, first, last))
     else:
-        selected = select_times(samples, list(times) if times else [default_time(samples)])
-    if not robust:
-        result = solve(robot, selected, method=method, form=form, engine=engine, **kw)
+        selected = select_times(samples, list(opts.times or [default_time(samples)]))
+    if not opts.robust:
+        result = solve(
+            robot, selected, method=opts.method, form=opts.form, engine=opts.engine, **kw
+        )
         if not (result.data_fits and result.lam_valid.all()):
             _explain_by_noise(result, samples)
         return result
 
     from . import noise
 
-    if method == "paper":
+    if opts.method == "paper":
         raise DataError("--noise and --filter pool every sample by least squares; use --method lsq")
     t0, t1 = float(selected.time.min()), float(selected.time.max())
     window = samples.take((samples.time >= t0 - 1e-9) & (samples.time <= t1 + 1e-9))
+    fused = opts.noise_model != "none"
     try:
         rob = noise.robust_identify(
             robot,
             window,
-            estimator="body" if noise_model == "none" else noise_model,
-            weighting="none" if noise_model == "none" else "auto",
-            fuse=noise_model != "none",
-            cutoff_hz=filter_hz,
-            order=filter_order,
+            estimator=opts.noise_model if fused else "body",
+            weighting="auto" if fused else "none",
+            fuse=fused,
+            cutoff_hz=opts.filter_hz,
+            order=opts.filter_order,
         )
     except ValueError as exc:
         raise DataError(f"{samples.source}: {exc}") from None
@@ -614,8 +603,8 @@ def run_solve(
         robot,
         outputs,
         method="lsq",
-        form=form,
-        engine=engine,
+        form=opts.form,
+        engine=opts.engine,
         identification=rob.identification,
         check_rtol=noise.check_tolerance(rob.noise, rob.samples),
         extra_notes=notes,
@@ -708,59 +697,34 @@ def should_stream(robot, path, *, budget: int | None = None) -> bool:
 def solve_file(
     robot,
     path,
+    options: SolveOptions | None = None,
     *,
-    times=None,
-    times_spec: str | None = None,
-    method: str | None = None,
-    form: str = "dot",
-    engine: str = "fast",
-    noise_model: str = "none",
-    filter_hz=None,
-    filter_order: int = 4,
-    chunk_rows: int | None = None,
     keep_samples: int | None = None,
     progress=None,
+    **kw,
 ) -> SolveResult:
     """The ``solve`` job on one data file: one pass in memory when it fits the budget
     (:func:`should_stream`), else two streaming passes (:func:`solve_stream`).
 
-    Streaming applies to ``--times all`` on a wide CSV without noise options (or whenever
-    ``chunk_rows`` is given); ``keep_samples`` then bounds how many samples keep λ and
-    the wrenches (None: all, for JSON and series output).  Other arguments are those of
-    :func:`run_solve`.  Raises DataError/ConfigError/OptionError on bad input.
+    options : as for :func:`run_solve` (its fields also as keywords).  Streaming applies to
+    ``--times all`` on a wide CSV without noise options (or whenever ``chunk_rows`` is
+    given); ``keep_samples`` then bounds how many samples keep λ and the wrenches (None:
+    all, for JSON and series output).  Raises DataError/ConfigError/OptionError on bad
+    input.
     """
     from .io.load import load_samples
 
-    plain = noise_model == "none" and filter_hz is None and not times
-    every = times_spec is not None and times_spec.strip().lower() == "all"
-    if plain and every and str(path) != "-" and _is_wide_csv(robot, path):
-        if chunk_rows is not None or should_stream(robot, path):
-            return solve_stream(
-                robot,
-                path,
-                method=method,
-                form=form,
-                chunk_rows=chunk_rows or STREAM_CHUNK_ROWS,
-                keep_samples=keep_samples,
-                progress=progress,
-            )
+    opts = replace(SolveOptions() if options is None else options, **kw)
+    plain = not opts.robust and not opts.times
+    if plain and opts.every_sample and str(path) != "-" and _is_wide_csv(robot, path):
+        if opts.chunk_rows is not None or should_stream(robot, path):
+            return solve_stream(robot, path, opts, keep_samples=keep_samples, progress=progress)
     if progress:
         progress("read")
     samples = load_samples(str(path), robot)
     if progress:
         progress("solve", samples.n_samples)
-    return run_solve(
-        robot,
-        samples,
-        times=times,
-        times_spec=times_spec,
-        method=method,
-        form=form,
-        engine=engine,
-        noise_model=noise_model,
-        filter_hz=filter_hz,
-        filter_order=filter_order,
-    )
+    return run_solve(robot, samples, opts)
 
 
 #: rows per chunk when streaming long records
@@ -785,15 +749,18 @@ def _is_wide_csv(robot, path) -> bool:
 def solve_stream(
     robot,
     path,
+    options: SolveOptions | None = None,
     *,
-    method: str | None = None,
-    form: str = "dot",
-    chunk_rows: int = 50_000,
     keep_samples: int | None = None,
     progress=None,
+    **kw,
 ) -> SolveResult:
     """``solve --times all`` on a wide CSV in bounded memory (issue 5, streaming).
 
+    options : the :class:`~sixdof_id.options.SolveOptions` (its fields also as keywords);
+    ``method``, ``form`` and ``chunk_rows`` (None: :data:`STREAM_CHUNK_ROWS`) are used,
+    every sample is taken and the fast kernels always run; ``times`` and the noise options
+    are refused (ValueError).
     Pass 1 streams the file in chunks of ``chunk_rows`` and accumulates the normal
     equations of every regression (sufficient statistics: ``identify.normal_statistics``),
     so the estimates equal the in-memory ones up to summation order (≤ 1e-10 relative).
@@ -809,6 +776,11 @@ def solve_stream(
     from .identify import add_statistics
     from .io.wide_csv import data_options, estimate_rows, iter_wide_csv
 
+    options = replace(SolveOptions() if options is None else options, **kw)
+    if options.times or options.robust:
+        raise ValueError("solve_stream takes every sample without noise options")
+    method, form = options.method, options.form
+    chunk_rows = options.chunk_rows or STREAM_CHUNK_ROWS
     opts = data_options(robot)
     structural = structural_analysis(robot)
     # the compiled kernels or not: decided once for the whole record, not per chunk

@@ -27,6 +27,7 @@ from sixdof_id.identify import (
 )
 from sixdof_id.model import robot_from_dict
 from sixdof_id.multipliers import closing_check_dense, data_check, multipliers_dense
+from sixdof_id.options import ENGINES
 from sixdof_id.samples import GROUPS, Samples
 from sixdof_id.solve import solve
 from sixdof_id.state import state_from_samples
@@ -411,9 +412,10 @@ def test_wrong_loads_raise_the_multiplier_residual(paper_multisine_case):
 # ---------------------------------------------------------------------------------------
 # solve(): the JSON of INTERFACES
 # ---------------------------------------------------------------------------------------
-def test_solve_returns_the_interfaces_json(paper_case):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_solve_returns_the_interfaces_json(paper_case, engine):
     s = paper_case.samples.take([40, 60])
-    res = solve(paper_case.robot, s)
+    res = solve(paper_case.robot, s, engine=engine)
     d = res.to_dict()
     assert set(d) == TOP_KEYS
     json.dumps(d, allow_nan=False)  # plain JSON, no NaN
@@ -436,8 +438,9 @@ def test_solve_returns_the_interfaces_json(paper_case):
     assert diag["data_fits_model"] is True
 
 
-def test_solve_single_sample_uses_the_paper_method(paper_case):
-    d = solve(paper_case.robot, paper_case.samples.take([60])).to_dict()
+@pytest.mark.parametrize("engine", ENGINES)
+def test_solve_single_sample_uses_the_paper_method(paper_case, engine):
+    d = solve(paper_case.robot, paper_case.samples.take([60]), engine=engine).to_dict()
     assert d["diagnostics"]["method"] == "paper"
     assert {r["parameter"] for r in d["parameters"]} == {
         "m_e1",
@@ -449,8 +452,9 @@ def test_solve_single_sample_uses_the_paper_method(paper_case):
     }
 
 
-def test_solve_paper_form_reports_the_rank_loss(paper_case):
-    res = solve(paper_case.robot, paper_case.samples.take([60]), form="paper")
+@pytest.mark.parametrize("engine", ENGINES)
+def test_solve_paper_form_reports_the_rank_loss(paper_case, engine):
+    res = solve(paper_case.robot, paper_case.samples.take([60]), form="paper", engine=engine)
     d = res.to_dict()
     assert d["diagnostics"]["phi_q_rank"] < 36
     assert {"O2.rot1", "O3.rot1"} <= set(d["diagnostics"]["phi_q_rank_deficient_rows"])
@@ -458,11 +462,12 @@ def test_solve_paper_form_reports_the_rank_loss(paper_case):
     assert any("rank-deficient" in n for n in d["diagnostics"]["notes"])
 
 
-def test_solve_says_when_the_data_do_not_fit(paper_case):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_solve_says_when_the_data_do_not_fit(paper_case, engine):
     raw = yaml.safe_load(PAPER_CONFIG.read_text())
     raw["bodies"][2]["length"] = 1.45
     wrong = robot_from_dict(raw, source="<wrong-length>")
-    d = solve(wrong, paper_case.samples.take([60])).to_dict()
+    d = solve(wrong, paper_case.samples.take([60]), engine=engine).to_dict()
     assert d["diagnostics"]["data_fits_model"] is False
     assert any("do not fit the model" in n for n in d["diagnostics"]["notes"])
 
@@ -479,7 +484,8 @@ def test_closing_check_on_a_static_posture(paper_robot):
     assert np.max(err) <= 1e-8, err
 
 
-def test_pipeline_is_invariant_under_quaternion_sign(branch_case):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_pipeline_is_invariant_under_quaternion_sign(branch_case, engine):
     """Λ and −Λ are the same orientation: flipping the sign of some bodies' quaternions at
     some samples changes neither the estimates nor λ nor the checks."""
     s = branch_case.samples.take(np.arange(0, 101, 10))
@@ -488,8 +494,8 @@ def test_pipeline_is_invariant_under_quaternion_sign(branch_case):
     flip = rng.random(flipped.quaternion.shape[:2]) < 0.5
     flipped.quaternion = np.where(flip[..., None], -flipped.quaternion, flipped.quaternion)
     assert flip.any()
-    a = solve(branch_case.robot, s).to_dict()
-    b = solve(branch_case.robot, flipped).to_dict()
+    a = solve(branch_case.robot, s, engine=engine).to_dict()
+    b = solve(branch_case.robot, flipped, engine=engine).to_dict()
     ea = np.array([r["estimate"] for r in a["parameters"]], float)
     eb = np.array([r["estimate"] for r in b["parameters"]], float)
     np.testing.assert_allclose(eb, ea, rtol=1e-9)
