@@ -24,6 +24,7 @@ import pandas as pd
 import pytest
 import yaml
 from click.testing import CliRunner
+from real_adams import SCARA_IP, SCARA_MASS, scara_dict
 
 from sixdof_id.cli import main
 from sixdof_id.io import DataError
@@ -412,73 +413,9 @@ def test_cli_error_is_exit_2_without_traceback(files):
 
 # ---------------------------------------------------------------------------------------
 # a real Adams run: the SCARA arm of shared/adams
-# ---------------------------------------------------------------------------------------
-# From scara.adm (SI): PART/4 Link2 has MASS 0.4571949449, CM marker 15 at
-# QP (0.2, -0.0553632785, 0.010215672) with REULER (0, 1.510224808, 0), and
-# IP (0.00140851, 0.001403332, 9.216008434E-05) about the CM-marker axes; PART/3 Link1 has
-# no MASS (massless).  JOINT/2 (revolute) has I = MARKER/3 on BASE, J = MARKER/4 on Link1,
-# both at QP (0, 0, -0.025); JOINT/3 has I = MARKER/5 on Link1, J = MARKER/6 on Link2, at
-# (0.2, 0, 0): both joints' I parts are the parents, so acts_on: parent.  The rotational
-# SFORCEs drive them: SFORCE/1 I = 17 on Link1, SFORCE/2 I = 19 on Link2: acts_on: child.
-# Every part's LPRF is the ground frame at t = 0; BASE is fixed (FIX), so it is our ground.
-SCARA_MASS = 0.4571949449
-SCARA_IP = (0.00140851, 0.001403332, 9.216008434e-05)
-SCARA_CM = (0.2, -0.0553632785, 0.010215672)
-SCARA_REULER = (0.0, 1.510224808, 0.0)
-
-
 def scara_robot(joint2_acts_on="parent"):
-    frame = matrix_from_euler313(*SCARA_REULER)  # part from body (CM-marker axes)
-    child_point = frame.T @ (np.array([0.2, 0.0, 0.0]) - np.array(SCARA_CM))
-    child_axis = frame.T @ np.array([0.0, 0.0, 1.0])
-    raw = {
-        "name": "scara",
-        "gravity": [0, 0, -9.80665],  # ACCGRAV KGRAV = -9.80665
-        "bodies": [
-            {"name": "Link1"},
-            {"name": "Link2", "mass": SCARA_MASS, "inertia": list(SCARA_IP)},
-        ],
-        "joints": [
-            {
-                "name": "O1",
-                "parent": "ground",
-                "child": "Link1",
-                "axis": [0, 0, 1],
-                "child_axis": [0, 0, 1],
-                "parent_point": [0, 0, -0.025],
-                "child_point": [0, 0, -0.025],
-            },
-            {
-                "name": "O2",
-                "parent": "Link1",
-                "child": "Link2",
-                "axis": [0, 0, 1],
-                "child_axis": child_axis.tolist(),
-                "parent_point": [0.2, 0, 0],
-                "child_point": child_point.tolist(),
-            },
-        ],
-        "data": {
-            "adams": {
-                "bodies": {
-                    "Link1": {"part": "Link1"},
-                    "Link2": {
-                        "part": "Link2",
-                        "cm_offset": list(SCARA_CM),
-                        "frame_reuler": list(SCARA_REULER),
-                    },
-                },
-                "hinges": {
-                    "O1": [{"result": "JOINT_1", "acts_on": "parent"}, {"result": "SFORCE_1"}],
-                    "O2": [
-                        {"result": "JOINT_2", "acts_on": joint2_acts_on},
-                        {"result": "SFORCE_2", "acts_on": "child"},
-                    ],
-                },
-            }
-        },
-    }
-    return robot_from_dict(raw, source="<scara>")
+    """The SCARA arm of scara.adm (``real_adams.scara_dict``, where its mapping is derived)."""
+    return robot_from_dict(scara_dict(joint2_acts_on), source="<scara>")
 
 
 @pytest.fixture(scope="module")
