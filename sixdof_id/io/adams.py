@@ -48,7 +48,7 @@ from xml.parsers import expat
 import numpy as np
 import pandas as pd
 
-from . import DataError
+from . import DataError, require_file
 from .units import KINDS, UnitError, UnitSystem, canonical_kind, parse_unit
 
 __all__ = [
@@ -184,13 +184,6 @@ def _kind_of_dim(dim: tuple[int, ...]) -> str | None:
 def _err(path: Path | str, what: str, line: int | None = None) -> DataError:
     where = f"{path}, line {line}" if line is not None else f"{path}"
     return DataError(f"{where}: {what}")
-
-
-def _check_file(path: Path) -> None:
-    if not path.exists():
-        raise DataError(f"{path}: no such file")
-    if not path.is_file():
-        raise DataError(f"{path}: not a file")
 
 
 def _unit_system(path: Path, units: Mapping[str, str] | None) -> UnitSystem:
@@ -572,7 +565,7 @@ def read_xrf(
     as a stream; the values of the steps kept are held as float arrays.
     """
     path = Path(path)
-    _check_file(path)
+    require_file(path)
     h, truncated = _parse_xrf(path)
     notes: list[str] = []
     if truncated and allow_truncated:
@@ -853,7 +846,7 @@ def read_spreadsheet(
     ``.model.analysis.result_set.COMPONENT`` are in ``full_names``.
     """
     path = Path(path)
-    _check_file(path)
+    require_file(path)
     lines = _read_lines(path)
     if not lines:
         raise _err(path, "the file is empty")
@@ -1002,7 +995,7 @@ def read_table_export(
     value), with a note.
     """
     path = Path(path)
-    _check_file(path)
+    require_file(path)
     lines = _read_lines(path)
     nonblank = [k for k, line in enumerate(lines) if line.strip()]
     if not nonblank:

@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import DataError
+from . import DataError, require_file
 
 __all__ = [
     "AdmModel",
@@ -330,10 +330,7 @@ class AdmFile:
 def parse_adm(path: str | Path) -> AdmFile:
     """Split a dataset into statements (no interpretation, no units)."""
     path = Path(path)
-    if not path.exists():
-        raise DataError(f"{path}: no such file")
-    if not path.is_file():
-        raise DataError(f"{path}: not a file")
+    require_file(path)
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
@@ -531,6 +528,13 @@ class _Reader:
     def fail(self, st: Statement, what: str):
         raise DataError(f"{self.path}, line {st.line}: {st.label}: {what}")
 
+    def new_id(self, st: Statement, defined) -> None:
+        """Fail unless ``st`` (a PART, a MARKER) has an id not among ``defined``."""
+        if st.id is None:
+            self.fail(st, f"a {st.name} needs an id")
+        if st.id in defined:
+            self.fail(st, f"{st.name}/{st.id} is defined twice")
+
     # -- argument access with unique-prefix abbreviations
     def arg(self, st: Statement, key: str, known: tuple[str, ...]) -> list[str] | None:
         if key in st.args:
@@ -685,10 +689,7 @@ def read_adm(path: str | Path) -> AdmModel:
     parts: dict[int, AdmPart] = {}
     ground_id = None
     for st in by_name.get("PART", []):
-        if st.id is None:
-            r.fail(st, "a PART needs an id")
-        if st.id in parts:
-            r.fail(st, f"PART/{st.id} is defined twice")
+        r.new_id(st, parts)
         ground = bool(r.flag(st, ("GROUND",)))
         if ground:
             if ground_id is not None:
@@ -723,10 +724,7 @@ def read_adm(path: str | Path) -> AdmModel:
     # ---- markers
     markers: dict[int, AdmMarker] = {}
     for st in by_name.get("MARKER", []):
-        if st.id is None:
-            r.fail(st, "a MARKER needs an id")
-        if st.id in markers:
-            r.fail(st, f"MARKER/{st.id} is defined twice")
+        r.new_id(st, markers)
         pid = r.integer(st, "PART", _MARKER_KEYS)
         if pid is None:
             if r.arg(st, "FLEX_BODY", _MARKER_KEYS) or r.arg(st, "POINT_MASS", _MARKER_KEYS):

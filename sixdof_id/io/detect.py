@@ -16,7 +16,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from . import DataError
+from . import DataError, require_file
 
 __all__ = ["FORMATS", "sniff_format"]
 
@@ -38,10 +38,7 @@ def _is_number(text: str) -> bool:
 
 
 def _head(path: Path) -> str:
-    if not path.exists():
-        raise DataError(f"{path}: no such file")
-    if not path.is_file():
-        raise DataError(f"{path}: not a file")
+    require_file(path)
     try:
         with open(path, "rb") as fh:
             raw = fh.read(_SNIFF_BYTES)
