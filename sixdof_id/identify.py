@@ -202,6 +202,26 @@ NOT_EXCITED = (
 )
 
 
+def parameter_record(body, parameter, estimate, true, std, identifiable, reason) -> dict:
+    """The JSON parameter record of INTERFACES "Results", keys in the documented order.
+
+    abs_error = estimate − true, rel_error = abs_error/|true| (None where a value is
+    missing or true is 0).  Shared by :class:`Estimate` and ``solve --params full``.
+    """
+    abs_error = None if estimate is None or true is None else estimate - true
+    return {
+        "body": body,
+        "parameter": parameter,
+        "estimate": estimate,
+        "true": true,
+        "abs_error": abs_error,
+        "rel_error": None if abs_error is None or true == 0 else abs_error / abs(true),
+        "std": std,
+        "identifiable": identifiable,
+        "reason": reason,
+    }
+
+
 @dataclass
 class Estimate:
     """One identified parameter (INTERFACES "Results").  Units: kg or kg·m²."""
@@ -218,15 +238,11 @@ class Estimate:
 
     @property
     def abs_error(self) -> float | None:
-        if self.estimate is None or self.true is None:
-            return None
-        return self.estimate - self.true
+        return self.record()["abs_error"]
 
     @property
     def rel_error(self) -> float | None:
-        if self.abs_error is None or self.true == 0:
-            return None
-        return self.abs_error / abs(self.true)
+        return self.record()["rel_error"]
 
     @property
     def rel_std_pct(self) -> float | None:
@@ -235,18 +251,16 @@ class Estimate:
         return 100.0 * self.std / abs(self.estimate)
 
     def record(self) -> dict:
-        """The JSON record of INTERFACES, key order as documented."""
-        return {
-            "body": self.body,
-            "parameter": self.parameter,
-            "estimate": self.estimate,
-            "true": self.true,
-            "abs_error": self.abs_error,
-            "rel_error": self.rel_error,
-            "std": self.std,
-            "identifiable": self.identifiable,
-            "reason": self.reason,
-        }
+        """The JSON record of INTERFACES (:func:`parameter_record`)."""
+        return parameter_record(
+            self.body,
+            self.parameter,
+            self.estimate,
+            self.true,
+            self.std,
+            self.identifiable,
+            self.reason,
+        )
 
 
 @dataclass

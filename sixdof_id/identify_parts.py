@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .identify import parameter_record
 from .regressor import (
     body_regressor_world,
     consistency,
@@ -199,19 +200,15 @@ def _finite(v):
 def _record(body, name, est, true, std, ok, reason) -> dict:
     est = None if (est is None or not ok or not np.isfinite(est)) else float(est)
     true = None if true is None or not np.isfinite(true) else float(true)
-    abs_err = None if est is None or true is None else est - true
-    rel = None if abs_err is None or true == 0 else abs_err / abs(true)
-    return {
-        "body": body,
-        "parameter": name,
-        "estimate": est,
-        "true": true,
-        "abs_error": abs_err,
-        "rel_error": rel,
-        "std": None if est is None or std is None or not np.isfinite(std) else float(std),
-        "identifiable": bool(ok and est is not None),
-        "reason": None if (ok and est is not None) else reason,
-    }
+    return parameter_record(
+        body,
+        name,
+        est,
+        true,
+        None if est is None or std is None or not np.isfinite(std) else float(std),
+        bool(ok and est is not None),
+        None if (ok and est is not None) else reason,
+    )
 
 
 def _true_values(true: np.ndarray | None) -> dict:

@@ -324,6 +324,27 @@ def _as_time(t) -> np.ndarray:
     return t
 
 
+def _lead_array(motion, key: str, ndim: int, shape_words: str) -> np.ndarray:
+    """Store ``motion.key`` (a frozen dataclass field) as a float array of ``ndim``
+    dimensions and return it; ValueError naming the key and ``shape_words`` otherwise."""
+    a = np.asarray(getattr(motion, key), dtype=float)
+    if a.ndim != ndim:
+        raise ValueError(f"Expected `{key}` of shape {shape_words}, got {a.shape}")
+    object.__setattr__(motion, key, a)
+    return a
+
+
+def _arrays_like(motion, keys, shape: tuple, zero_default: bool = False) -> None:
+    """Store each ``motion.key`` as a float array of exactly ``shape`` (zeros for None
+    where ``zero_default``); ValueError naming the key and both shapes otherwise."""
+    for key in keys:
+        x = getattr(motion, key)
+        x = np.zeros(shape) if zero_default and x is None else np.asarray(x, dtype=float)
+        if x.shape != shape:
+            raise ValueError(f"Expected `{key}` of shape {shape}, got {x.shape}")
+        object.__setattr__(motion, key, x)
+
+
 class Motion(ABC):
     """A prescribed motion of every hinge, evaluated analytically.
 
@@ -358,16 +379,8 @@ class ConstantAcceleration(Motion):
     name: str = "constant-acceleration"
 
     def __post_init__(self):
-        a = np.asarray(self.acceleration, dtype=float)
-        if a.ndim != 1:
-            raise ValueError(f"Expected `acceleration` of shape (n_joints,), got {a.shape}")
-        object.__setattr__(self, "acceleration", a)
-        for key in ("theta0", "theta_dot0"):
-            x = getattr(self, key)
-            x = np.zeros_like(a) if x is None else np.asarray(x, dtype=float)
-            if x.shape != a.shape:
-                raise ValueError(f"Expected `{key}` of shape {a.shape}, got {x.shape}")
-            object.__setattr__(self, key, x)
+        a = _lead_array(self, "acceleration", 1, "(n_joints,)")
+        _arrays_like(self, ("theta0", "theta_dot0"), a.shape, zero_default=True)
 
     @property
     def n_joints(self) -> int:
@@ -402,19 +415,9 @@ class MultiSine(Motion):
     seed: int | None = field(default=None)
 
     def __post_init__(self):
-        a = np.asarray(self.amplitude, dtype=float)
-        if a.ndim != 2:
-            raise ValueError(f"Expected `amplitude` of shape (n_joints, n_sines), got {a.shape}")
-        object.__setattr__(self, "amplitude", a)
-        for key in ("frequency", "phase"):
-            x = np.asarray(getattr(self, key), dtype=float)
-            if x.shape != a.shape:
-                raise ValueError(f"Expected `{key}` of shape {a.shape}, got {x.shape}")
-            object.__setattr__(self, key, x)
-        off = np.zeros(a.shape[0]) if self.offset is None else np.asarray(self.offset, float)
-        if off.shape != (a.shape[0],):
-            raise ValueError(f"Expected `offset` of shape ({a.shape[0]},), got {off.shape}")
-        object.__setattr__(self, "offset", off)
+        a = _lead_array(self, "amplitude", 2, "(n_joints, n_sines)")
+        _arrays_like(self, ("frequency", "phase"), a.shape)
+        _arrays_like(self, ("offset",), a.shape[:1], zero_default=True)
 
     @property
     def n_joints(self) -> int:
@@ -779,6 +782,15 @@ def _generate(robot: Robot, motion: Motion, time: np.ndarray, duration, rate) ->
         source=f"simulate({robot.name}, {motion.name})",
         notes=[f"simulated: {motion.describe()}; {duration:g} s at {rate:g} Hz"],
     )
+
+
+def samples_at(robot: Robot, motion: Motion, time) -> Samples:
+    """Consistent measured data of ``motion`` on ``robot`` at the given times (s, (n,)),
+    e.g. random ones: the joint kinematics and the Newton–Euler hinge loads of
+    :func:`generate`, without its uniform grid."""
+    samples = _generate(robot, motion, np.asarray(time, dtype=float), 0.0, 0.0)
+    samples.notes = [f"simulated: {motion.describe()}; at {samples.n_samples} given times"]
+    return samples
 
 
 def write_wide_csv(samples: Samples, path) -> None:

@@ -211,15 +211,19 @@ def fit_torques(config, data, validate=None, options: FitOptions | None = None) 
 
         solver_used = _choose_solver(opt.solver)
         nonneg = drive.nonnegative(nj)
-        if solver_used == "sdp":
-            res = cf.fit_consistent_sdp(
-                A, y, wls.weights, nl, tree.pi, nonneg, prior_weight=opt.prior_weight
-            )
-        else:
-            x_ls = _closest_to_prior(base.K, wls.x, x_prior, msize)
-            res = cf.fit_consistent(
-                A, y, wls.weights, nl, tree.pi, nonneg, x_start=x_ls, prior_weight=opt.prior_weight
-            )
+        # the log-Cholesky fit starts from the least-squares estimate (the SDP needs no start)
+        x_ls = None if solver_used == "sdp" else _closest_to_prior(base.K, wls.x, x_prior, msize)
+        res = cf.fit_consistent(
+            A,
+            y,
+            wls.weights,
+            nl,
+            tree.pi,
+            nonneg,
+            solver=solver_used,
+            x_start=x_ls,
+            prior_weight=opt.prior_weight,
+        )
         x = res.x
         beta, sigma, noise, cov = base(x), wls.sigma, wls.noise, wls.cov
         how = (

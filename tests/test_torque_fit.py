@@ -88,7 +88,7 @@ def test_sdp_and_log_cholesky_agree():
     x_ls = base.regressor(A)  # unused: the start comes from the WLS base values below
     del x_ls
     lc = cf.fit_consistent(A, y, w.weights, tree.n_links, tree.pi, nonneg, x_start=None)
-    sdp = cf.fit_consistent_sdp(A, y, w.weights, tree.n_links, tree.pi, nonneg)
+    sdp = cf.fit_consistent(A, y, w.weights, tree.n_links, tree.pi, nonneg, solver="sdp")
     b1, b2 = base(lc.x), base(sdp.x)
     np.testing.assert_allclose(b1, b2, rtol=0, atol=1e-6 * np.abs(b2).max())
     assert abs(lc.cost - sdp.cost) <= 1e-8 * sdp.cost
@@ -116,6 +116,13 @@ def test_consistent_fit_enforces_the_constraints_where_least_squares_breaks_them
     w = fit_linear(base.regressor(A), y, "ols")
     assert np.abs(base.regressor(A) @ w.x - y).max() < 1e-8
     assert res.cost > 1e-6  # the constrained fit cannot reproduce inconsistent data
+
+
+def test_consistent_fit_names_an_unknown_solver():
+    tree, drive, A, y, _ = _synthetic(seed=6, noise=0.0)
+    nonneg = drive.nonnegative(tree.n_joints)
+    with pytest.raises(ValueError, match="`solver` one of log-cholesky, sdp, got 'qp'"):
+        cf.fit_consistent(A, y, np.ones(tree.n_joints), tree.n_links, tree.pi, nonneg, solver="qp")
 
 
 # ---------------------------------------------------------------------------------------

@@ -203,9 +203,34 @@ class ConsistentFit:
     prior: np.ndarray
 
 
-def _setup(A, y, weights, n_links, prior, reg_weight, prior_weight):
+@dataclass(frozen=True, eq=False)
+class _Problem:
+    """The consistent-fit problem both solvers minimize (module docstring): data term
+    R (p, p), z (p,) and the constant ‖yw‖² − ‖z‖²; regularization rows (k, p) with
+    weight lam; x_prior (p,); start_pi (n_links, 10) the regularized prior; msize (p,) the
+    parameter sizes (1/M); null (p, k0) the scaled null space; tau_scale the RMS torque;
+    n_links, n_in = 10·n_links inertial and nd drive parameters."""
+
+    R: np.ndarray
+    z: np.ndarray
+    const: float
+    lam: float
+    reg_rows: np.ndarray
+    x_prior: np.ndarray
+    start_pi: np.ndarray
+    tau_scale: float
+    msize: np.ndarray
+    null: np.ndarray
+    n_links: int
+    n_in: int
+    nd: int
+
+
+def _setup(A, y, weights, n_links, prior, reg_weight, prior_weight) -> _Problem:
     """Data term (R, z) from the QR of the weighted regressor, the parameter metric, the
     null space and the regularization rows shared by both consistent fits."""
+    A = np.asarray(A, dtype=float)
+    y = np.asarray(y, dtype=float)
     n, nj, p = A.shape
     n_in = 10 * n_links
     nd = p - n_in
@@ -241,18 +266,12 @@ def _setup(A, y, weights, n_links, prior, reg_weight, prior_weight):
         full = (np.eye(p)[:n_in] / msize[None, :]) * np.repeat(known, 10)[:, None]
         reg_rows = np.vstack([reg_rows, prior_weight * unit * full[np.repeat(known, 10)]])
 
-    return {
-        "R": R,
-        "z": z,
-        "const": const,
-        "lam": lam,
-        "reg_rows": reg_rows,
-        "x_prior": x_prior,
-        "start_pi": start_pi,
-        "tau_scale": tau_scale,
-        "msize": msize,
-        "null": null,
-    }
+    return _Problem(
+        R, z, const, lam, reg_rows, x_prior, start_pi, tau_scale, msize, null, n_links, n_in, nd
+    )
+
+
+SOLVERS = ("log-cholesky", "sdp")
 
 
 def fit_consistent(
@@ -262,6 +281,8 @@ def fit_consistent(
     n_links: int,
     prior: np.ndarray,
     nonneg_drive: np.ndarray,
+    *,
+    solver: str = "log-cholesky",
     x_start: np.ndarray | None = None,
     reg_weight: float = REG_WEIGHT,
     prior_weight: float = PRIOR_WEIGHT,
@@ -273,31 +294,35 @@ def fit_consistent(
     weights : (n_joints,) per-joint weights (1/s_j of a WLS).  prior : (n_links, 10), the
     prior π (NaN rows: unknown; they start from :func:`regularize_prior` and are not
     regularized).  nonneg_drive : (n_drive,) bool, drive terms bounded below by 0.
-    x_start : optional (p,) start (e.g. a least-squares estimate): each link's π is moved
-        into the strictly consistent set (:func:`project_consistent`), the bounded drive
-        terms are clipped to a small positive floor.
+    solver : ``log-cholesky`` (scipy least squares over θ, :func:`_fit_log_cholesky`) or
+        ``sdp`` (cvxpy and Clarabel, the ``consistent`` extra, :func:`_fit_sdp`): the same
+        problem.
+    x_start : log-Cholesky only, optional (p,) start (e.g. a least-squares estimate): each
+        link's π is moved into the strictly consistent set (:func:`project_consistent`),
+        the bounded drive terms are clipped to a small positive floor.  max_nfev :
+        log-Cholesky only.
     """
+    if solver not in SOLVERS:
+        raise ValueError(f"Expected `solver` one of {', '.join(SOLVERS)}, got {solver!r}")
+    problem = _setup(A, y, weights, n_links, prior, reg_weight, prior_weight)
+    nonneg = np.asarray(nonneg_drive, dtype=bool)
+    if solver == "sdp":
+        return _fit_sdp(problem, nonneg)
+    return _fit_log_cholesky(problem, nonneg, x_start, max_nfev)
 
-    A = np.asarray(A, dtype=float)
-    y = np.asarray(y, dtype=float)
-    n, nj, p = A.shape
-    n_in = 10 * n_links
-    nd = p - n_in
-    setup = _setup(A, y, weights, n_links, prior, reg_weight, prior_weight)
-    R, z, lam, reg_rows = setup["R"], setup["z"], setup["lam"], setup["reg_rows"]
-    x_prior, const, start_pi, tau_scale = (
-        setup["x_prior"],
-        setup["const"],
-        setup["start_pi"],
-        setup["tau_scale"],
-    )
-    null = setup["null"]
+
+def _fit_log_cholesky(problem: _Problem, nonneg, x_start, max_nfev) -> ConsistentFit:
+    """:func:`fit_consistent` by least squares over the log-Cholesky θ of every link and
+    the drive terms (bounded ones as exp(φ))."""
+    R, z, lam, reg_rows = problem.R, problem.z, problem.lam, problem.reg_rows
+    x_prior, start_pi, tau_scale = problem.x_prior, problem.start_pi, problem.tau_scale
+    n_links, n_in, nd = problem.n_links, problem.n_in, problem.nd
+    p = n_in + nd
     if x_start is not None:
         x_start = np.asarray(x_start, dtype=float)
         start_pi = project_consistent(x_start[:n_in].reshape(n_links, 10), start_pi)
     theta0 = np.array([theta_from_pi(pi) for pi in start_pi])
     d0 = np.zeros(nd) if x_start is None else x_start[n_in:].copy()
-    nonneg = np.asarray(nonneg_drive, dtype=bool)
     # bounded drive terms as d = exp(φ) (≥ 0, never exactly 0), so the fit is unconstrained
     floor = 1e-6 * tau_scale
     d0 = np.where(nonneg, np.log(np.maximum(d0, floor)), d0)
@@ -329,11 +354,11 @@ def fit_consistent(
     return ConsistentFit(
         x=x,
         theta=th,
-        cost=float(r @ r + const),
+        cost=float(r @ r + problem.const),
         status=int(res.status),
         message=str(res.message),
         nfev=int(res.nfev),
-        null_dim=int(null.shape[1]),
+        null_dim=int(problem.null.shape[1]),
         prior=x_prior,
     )
 
@@ -364,16 +389,7 @@ def _J_map() -> np.ndarray:
     return T
 
 
-def fit_consistent_sdp(
-    A: np.ndarray,
-    y: np.ndarray,
-    weights: np.ndarray,
-    n_links: int,
-    prior: np.ndarray,
-    nonneg_drive: np.ndarray,
-    reg_weight: float = REG_WEIGHT,
-    prior_weight: float = PRIOR_WEIGHT,
-) -> ConsistentFit:
+def _fit_sdp(problem: _Problem, nonneg) -> ConsistentFit:
     """The same problem as :func:`fit_consistent` as a semidefinite program (cvxpy with the
     Clarabel solver: the ``consistent`` extra): J_i(π_i) ⪰ 0 as linear matrix
     inequalities, the bounded drive terms ≥ 0, the same data term and null-space
@@ -381,20 +397,11 @@ def fit_consistent_sdp(
     (a J_i singular), which the log-Cholesky fit only approaches."""
     import cvxpy as cp
 
-    A = np.asarray(A, dtype=float)
-    y = np.asarray(y, dtype=float)
-    n, nj, p = A.shape
-    n_in = 10 * n_links
-    setup = _setup(A, y, weights, n_links, prior, reg_weight, prior_weight)
-    R, z, reg_rows, x_prior, const = (
-        setup["R"],
-        setup["z"],
-        setup["reg_rows"],
-        setup["x_prior"],
-        setup["const"],
-    )
+    R, z, reg_rows, x_prior = problem.R, problem.z, problem.reg_rows, problem.x_prior
+    n_links, n_in = problem.n_links, problem.n_in
+    p = n_in + problem.nd
     # scale the unknowns by the prior sizes so the solver sees O(1) numbers
-    msize = setup["msize"]
+    msize = problem.msize
     xs = cp.Variable(p)
     x = cp.multiply(msize, xs)
     T = _J_map()
@@ -403,7 +410,6 @@ def fit_consistent_sdp(
         Ji = cp.reshape(T @ x[10 * i : 10 * i + 10], (4, 4), order="C")
         Si = cp.Variable((4, 4), PSD=True)
         cons.append(Si == (Ji + Ji.T) / 2 / msize[10 * i])
-    nonneg = np.asarray(nonneg_drive, dtype=bool)
     if nonneg.any():
         cons.append(xs[n_in:][np.nonzero(nonneg)[0]] >= 0)
     scale = float(np.linalg.norm(z)) or 1.0
@@ -428,10 +434,10 @@ def fit_consistent_sdp(
     return ConsistentFit(
         x=xv,
         theta=theta,
-        cost=float(r @ r + const),
+        cost=float(r @ r + problem.const),
         status=0 if prob.status == "optimal" else 1,
         message=str(prob.status),
         nfev=int(prob.solver_stats.num_iters or 0),
-        null_dim=int(setup["null"].shape[1]),
+        null_dim=int(problem.null.shape[1]),
         prior=x_prior,
     )
