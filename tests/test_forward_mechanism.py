@@ -214,15 +214,19 @@ LA, LB, LC, D_X = 0.12, 0.35, 0.28, 0.30
 
 #: per link: mass (kg), centroid in the link frame (origin at the link's first pivot, x
 #: toward the second; m) and the inertia about the centroid in the link frame (kg·m²):
-#: in-plane centroids and no xz, yz products, so the motion stays planar
-def _planar_inertia(ixx, ixy, iyy, izz):
-    return np.array([[ixx, ixy, 0.0], [ixy, iyy, 0.0], [0.0, 0.0, izz]])
+#: in-plane centroids; the xz, yz products need out-of-plane (tilt) moments from the joints
+def _inertia(ixx, iyy, izz, ixy, ixz, iyz):
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
 LINKS = {
-    "crank": (0.8, np.array([0.05, 0.012, 0.0]), _planar_inertia(2e-4, 3e-5, 9e-4, 1.0e-3)),
-    "coupler": (1.6, np.array([0.20, -0.03, 0.0]), _planar_inertia(6e-4, -1e-4, 1.5e-2, 1.6e-2)),
-    "rocker": (1.2, np.array([0.11, 0.02, 0.0]), _planar_inertia(4e-4, 5e-5, 7e-3, 7.5e-3)),
+    "crank": (0.8, np.array([0.05, 0.012, 0.0]), _inertia(2e-4, 9e-4, 1e-3, 3e-5, 2e-5, -4e-5)),
+    "coupler": (
+        1.6,
+        np.array([0.20, -0.03, 0.0]),
+        _inertia(6e-4, 1.5e-2, 1.6e-2, -1e-4, -3e-4, 1e-4),
+    ),
+    "rocker": (1.2, np.array([0.11, 0.02, 0.0]), _inertia(4e-4, 7e-3, 7.5e-3, 5e-5, 1e-4, 2e-4)),
 }
 G_WORLD = np.array([0.0, -9.80665, 0.0])
 
@@ -243,13 +247,15 @@ def four_bar_generator(theta, thetad, tau):
     """The four-bar in θ alone: loop closure a·u(θ) + b·u(φ) = D + c·u(ψ) (upper branch),
     its exact first and second derivatives in θ, Lagrange's equation
     J(θ)·θ̈ + ½·J′(θ)·θ̇² = τ + Σ m·g·p′ (J = Σ m·|p′|² + I_zz·α′²), and the pin forces
-    from planar Newton–Euler (9 equations, 8 unknowns, consistent).
+    from planar Newton–Euler (9 equations, 8 unknowns, consistent); the tilt moments of
+    J1..J3 from the out-of-plane moment balance of each link about its centroid,
+    (I_c,w·ω̇ + ω × I_c,w·ω)_xy with ω = α̇·z (J4 an ``inline``: no tilt moment, no F_z).
 
     Returns a dict of arrays over the n samples: link angles ``ang`` (n, 3), frame origins
     ``origin`` (n, 3, 2), their velocities and accelerations, ``alphad``, ``alphadd``
     (n, 3), ``thetadd`` (n,), the pin forces ``F`` (n, 4, 2) on each joint's I part (J1
-    crank at A, J2 coupler at B, J3 rocker at C, J4 rocker at D), the 9th equation's
-    residual ``ne_residual`` (n,).
+    crank at A, J2 coupler at B, J3 rocker at C, J4 rocker at D), their tilt moments
+    ``T`` (n, 4, 2) (world x, y), the 9th equation's residual ``ne_residual`` (n,).
     """
     th = np.asarray(theta, float)
     Ap, Dp = np.zeros(th.shape + (2,)), np.broadcast_to([D_X, 0.0], th.shape + (2,))
@@ -314,6 +320,19 @@ def four_bar_generator(theta, thetad, tau):
         b[:, 3 * k + 2] = Izz[k] * alphadd[:, k]
     b[:, 2] -= tau  # the drive torque on the crank
     F = np.einsum("nij,nj->ni", np.linalg.pinv(K), b)
+    # out of the plane: F_z = 0 on every link (J4 carries none), so the tilt moment of each
+    # joint on its I part, T_j, balances link by link: rocker T3 = N3, coupler T2 − T3 = N2,
+    # crank T1 − T2 = N1, N_k = (I_c,w·ω̇ + ω × I_c,w·ω)_xy
+    Icl = np.array([LINKS[k][2] for k in LINKS])  # (3, 3, 3), link axes
+    Rz = np.zeros(ang.shape + (3, 3))
+    Rz[..., 0, 0], Rz[..., 0, 1], Rz[..., 1, 0], Rz[..., 1, 1], Rz[..., 2, 2] = ca, -sa, sa, ca, 1
+    Icw = Rz @ Icl[None] @ np.swapaxes(Rz, -1, -2)
+    N = alphadd[..., None] * Icw[..., :2, 2] + (alphad**2)[..., None] * np.stack(
+        [-Icw[..., 1, 2], Icw[..., 0, 2]], -1
+    )
+    T3 = N[:, 2]
+    T2 = N[:, 1] + T3
+    T1 = N[:, 0] + T2
     res = np.linalg.norm(np.einsum("nij,nj->ni", K, F) - b, axis=1) / np.linalg.norm(b, axis=1)
     return {
         "ang": ang,
@@ -324,6 +343,7 @@ def four_bar_generator(theta, thetad, tau):
         "alphadd": alphadd,
         "thetadd": thdd,
         "F": F.reshape(n, 4, 2),
+        "T": np.stack([T1, T2, T3, np.zeros_like(T1)], 1),
         "ne_residual": res,
         "C": C,
     }
@@ -397,8 +417,9 @@ def test_four_bar_generator_is_consistent():
 @pytest.mark.parametrize("last", ["inline", "revolute"])
 def test_four_bar_forward_reproduces_the_generator(last):
     """r̈, ω̇ of every part to 1e-12 relative (measured 1e-15), and the in-plane pin
-    forces to 1e-12 relative (measured 1.5e-15).  With J4 ``inline`` the 17 rows are independent: λ is unique and the
-    out-of-plane reactions are 0 (1e-9 of the in-plane ones); with J4 a revolute J4's
+    forces to 1e-12 relative (measured 1.5e-15).  With J4 ``inline`` the 17 rows are
+    independent: λ is unique, the tilt moments match the generator's to 1e-12, F_z and
+    the moment along the axes are 0; with J4 a revolute J4's
     point_z, dot1_zx, dot1_zy are dropped, q̈ is the same and λ is flagged not unique."""
     gen, state, loads = four_bar_run()
     out = fw.forward(four_bar_mechanism(last), state, loads)
@@ -416,8 +437,9 @@ def test_four_bar_forward_reproduces_the_generator(last):
         assert out.unique and out.dropped_rows == [] and out.ambiguous_rows == []
         T_fw = np.stack([out.wrenches[j][1] for j in ("J1", "J2", "J3", "J4")], 1)
         scale = np.abs(F_gen).max()
-        np.testing.assert_allclose(F_fw[..., 2], 0.0, atol=1e-9 * scale)
-        np.testing.assert_allclose(T_fw, 0.0, atol=1e-9 * scale * LB)
+        np.testing.assert_allclose(F_fw[..., 2], 0.0, atol=1e-12 * scale)
+        assert _relerr(T_fw[..., :2], gen["T"]) < 1e-12
+        np.testing.assert_allclose(T_fw[..., 2], 0.0, atol=1e-12 * np.abs(gen["T"]).max())
     else:
         assert not out.unique
         assert out.dropped_rows == ["J4.point_z", "J4.dot1_zx", "J4.dot1_zy"]
