@@ -36,6 +36,14 @@ RATE = 200.0
 ROOT_AXIS = [2.0 / 3.0, 1.0 / 3.0, 2.0 / 3.0]
 
 
+def hinge(name, parent, child, axis, child_axis, **points) -> dict:
+    """One ``joints:`` record of a robot config (INTERFACES "Robot config"): the hinge
+    ``name`` from ``parent`` to ``child`` about ``axis`` (parent frame) = ``child_axis``
+    (child frame); ``points``: ``parent_point`` / ``child_point`` (m) where not default."""
+    return {"name": name, "parent": parent, "child": child, "axis": axis,
+            "child_axis": child_axis, **points}  # fmt: skip
+
+
 def branch_robot_dict() -> dict:
     """A non-paper robot: a tree with a branch, J22 ≠ J33, lengths unlike the paper's.
 
@@ -56,49 +64,12 @@ def branch_robot_dict() -> dict:
             {"name": "tool", "length": 0.2, "mass": 8.0, "inertia": [0.03, 0.05, 0.04]},
         ],
         "joints": [
-            {
-                "name": "J1",
-                "parent": "ground",
-                "child": "base",
-                "axis": [0, 0, 1],
-                "child_axis": ROOT_AXIS,
-            },
-            {
-                "name": "J2",
-                "parent": "base",
-                "child": "upper",
-                "axis": [0, 1, 0],
-                "child_axis": [0, 1, 0],
-            },
-            {
-                "name": "J3",
-                "parent": "upper",
-                "child": "fore",
-                "axis": [0, 1, 0],
-                "child_axis": [0, 1, 0],
-            },
-            {
-                "name": "J4",
-                "parent": "upper",
-                "child": "side",
-                "axis": [0, 0, 1],
-                "child_axis": [0, 0, 1],
-                "parent_point": [0.1, 0.2, 0.0],
-            },
-            {
-                "name": "J5",
-                "parent": "fore",
-                "child": "wrist",
-                "axis": [1, 0, 0],
-                "child_axis": [1, 0, 0],
-            },
-            {
-                "name": "J6",
-                "parent": "wrist",
-                "child": "tool",
-                "axis": [0, 1, 0],
-                "child_axis": [0, 1, 0],
-            },
+            hinge("J1", "ground", "base", [0, 0, 1], ROOT_AXIS),
+            hinge("J2", "base", "upper", [0, 1, 0], [0, 1, 0]),
+            hinge("J3", "upper", "fore", [0, 1, 0], [0, 1, 0]),
+            hinge("J4", "upper", "side", [0, 0, 1], [0, 0, 1], parent_point=[0.1, 0.2, 0.0]),
+            hinge("J5", "fore", "wrist", [1, 0, 0], [1, 0, 0]),
+            hinge("J6", "wrist", "tool", [0, 1, 0], [0, 1, 0]),
         ],
     }
 
