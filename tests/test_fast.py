@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import hinge
 
 from sixdof_id import fast
 from sixdof_id import multipliers as mp
@@ -50,35 +51,10 @@ def tree_robot_dict() -> dict:
             {"name": "tip", "length": 0.33, "mass": 9.0, "inertia": [0.05, 0.09, 0.12]},
         ],
         "joints": [
-            {
-                "name": "H1",
-                "parent": "ground",
-                "child": "trunk",
-                "axis": [0, 0, 1],
-                "child_axis": [0.6, 0.0, 0.8],
-            },
-            {
-                "name": "H2",
-                "parent": "trunk",
-                "child": "left",
-                "axis": [0, 1, 0],
-                "child_axis": [0, 1, 0],
-            },
-            {
-                "name": "H3",
-                "parent": "trunk",
-                "child": "right",
-                "axis": [0, 0, 1],
-                "child_axis": [0, 0, 1],
-                "parent_point": [0.1, 0.15, -0.05],
-            },
-            {
-                "name": "H4",
-                "parent": "left",
-                "child": "tip",
-                "axis": [1, 0, 0],
-                "child_axis": [1, 0, 0],
-            },
+            hinge("H1", "ground", "trunk", [0, 0, 1], [0.6, 0.0, 0.8]),
+            hinge("H2", "trunk", "left", [0, 1, 0], [0, 1, 0]),
+            hinge("H3", "trunk", "right", [0, 0, 1], [0, 0, 1], parent_point=[0.1, 0.15, -0.05]),
+            hinge("H4", "left", "tip", [1, 0, 0], [1, 0, 0]),
         ],
     }
 
@@ -94,19 +70,7 @@ def samples_at_random_times(robot, n=N_SAMPLES, seed=0) -> Samples:
     """Consistent measured data of a seeded multi-sine motion at n random times in [0, 4] s."""
     rng = np.random.default_rng(seed)
     t = np.sort(rng.uniform(0.0, 4.0, n))
-    th, thd, thdd = sim.multisine_motion(robot.n_bodies, seed=seed + 1)(t)
-    kin = sim.joint_kinematics(robot, th, thd, thdd)
-    force, moment = sim.newton_euler(robot, kin)
-    return Samples(
-        time=t,
-        body_names=robot.body_names,
-        quaternion=kin["quaternion"],
-        force=force,
-        moment=moment,
-        acc=kin["acc"],
-        omega=kin["omega"],
-        omegadot=kin["omegadot"],
-    )
+    return sim.samples_at(robot, sim.multisine_motion(robot.n_bodies, seed=seed + 1), t)
 
 
 @pytest.fixture(scope="module", params=["paper", "tree"])
