@@ -54,6 +54,10 @@ from .joints.base import COORDS_PER_PART, REGISTRY
 from .quaternion import skew
 from .regressor import inertia_matrix, parameters_from_inertia
 
+#: memory for the dense systems of one block of samples (bytes); the solve goes block by
+#: block, so a long record needs no more
+BLOCK_BYTES = 64 * 2**20
+
 __all__ = [
     "ForwardResult",
     "applied_wrenches",
@@ -341,11 +345,72 @@ def forward(
             f"loads names {', '.join(extra)}, which is neither a force element nor a dropped joint"
         )
 
+    n = state.n_samples
+    if n == 0:
+        raise ValueError("the state has no samples")
+    if state.r.shape[1] != len(mech.parts):
+        raise ValueError(
+            f"the state has {state.r.shape[1]} parts; mechanism {mech.name!r} has {len(mech.parts)}"
+        )
+    for el in applied:
+        w = np.asarray(loads[el.name], dtype=float)
+        if w.shape != (n, 6):
+            raise ValueError(
+                f"the load of {el.name!r} has shape {w.shape}; expected ({n}, 6): "
+                "FX FY FZ TX TY TZ per sample"
+            )
+        if not np.all(np.isfinite(w)):
+            raise ValueError(f"the load of {el.name!r} has a NaN or infinite value")
+    loads = {k: np.asarray(v, dtype=float) for k, v in loads.items()}
     asm = Assembly(mech, joints=[make_joint(mech, s) for s in mech.joints if s.name not in drop])
     pis = part_parameters(mech, pi)
-    n, nparts, nq = state.n_samples, asm.n_parts, asm.n_coords
+    nq, m = asm.n_coords, asm.n_rows
+    # blocks of samples: the dense (N × N) systems of one block within BLOCK_BYTES
+    N = nq + m
+    block = int(max(1, min(n, BLOCK_BYTES // (8 * (N * N + 2 * m * nq)))))
+    parts = []
+    for a in range(0, n, block):
+        sl = slice(a, min(a + block, n))
+        sub = MechanismState(state.r[sl], state.L[sl], state.v[sl], state.omega[sl])
+        parts.append(
+            _solve_block(mech, asm, pis, sub, applied, {k: v[sl] for k, v in loads.items()}, tol)
+        )
+    out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    kept = out["kept"]
+    rank = kept.sum(axis=1)
+    unique = bool(kept.all())
+    ambiguous: list[str] = []
+    if not unique:  # the left null space at one sample of each pattern of dropped rows
+        _, first = np.unique(kept, axis=0, return_index=True)
+        idx = np.sort(first)[:64]
+        sub = MechanismState(state.r[idx], state.L[idx], state.v[idx], state.omega[idx])
+        ambiguous = asm.diagnose_rank(sub, tol=tol).ambiguous_rows
+    qdd, lam = out["qddot"], out["lam"]
+    qk = qdd.reshape(n, asm.n_parts, COORDS_PER_PART)
+    omegadot = 2.0 * np.einsum("npij,npj->npi", world_E(state.L), qk[..., 3:])
+    return ForwardResult(
+        qddot=qdd,
+        acc=qk[..., :3].copy(),
+        omegadot=omegadot,
+        lam=lam,
+        kept=kept,
+        row_names=list(asm.row_names),
+        dropped_rows=[asm.row_names[i] for i in np.flatnonzero(~kept.all(axis=0))],
+        dropped_joints=[j for j in joint_names if j in drop],
+        unique=unique,
+        ambiguous_rows=list(ambiguous),
+        wrenches=asm.wrenches(state, lam),
+        rank=rank,
+        dof=nq - rank,
+        residual=out["residual"],
+        constraint_residual=out["constraint_residual"],
+        part_names=[p.name for p in mech.parts],
+    )
 
-    # ψ, κ
+
+def _solve_block(mech, asm, pis, state, applied, loads, tol) -> dict:
+    """Eq. (66) on one block of samples: q̈, λ, the kept rows and the residuals."""
+    n, nparts, nq, m = state.n_samples, asm.n_parts, asm.n_coords, asm.n_rows
     A, L, om = state.A, state.L, state.omega
     Bt = np.swapaxes(velocity_map(L), -1, -2)  # (n, np, 7, 6)
     g = np.asarray(mech.gravity, dtype=float)
@@ -356,22 +421,12 @@ def forward(
     kappa_k = np.einsum("npij,npj->npi", Bt, Qx - velocity_terms(pis[None], A, om))
     psi_k = _psi_blocks(pis, L, A)
 
-    # constraint rows, redundant ones dropped per sample
+    # constraint rows, redundant ones dropped per sample (λ = 0, identity row and column)
     Pq = asm.jacobian(state)
     z = asm.zeta(state)
-    m = asm.n_rows
     rs, cs = asm.scales()
     kept = independent_rows(Pq, L, asm.n_joint_rows, rs, cs, tol)
-    rank = kept.sum(axis=1)
-    unique = bool(kept.all())
-    ambiguous: list[str] = []
-    if not unique:  # the left null space at one sample of each pattern of dropped rows
-        _, first = np.unique(kept, axis=0, return_index=True)
-        idx = np.sort(first)[:64]
-        sub = MechanismState(state.r[idx], L[idx], state.v[idx], om[idx])
-        ambiguous = asm.diagnose_rank(sub, Phi_q=Pq[idx], tol=tol).ambiguous_rows
     Pk = np.where(kept[:, :, None], Pq, 0.0)
-
     N = nq + m
     K = np.zeros((n, N, N))
     for k in range(nparts):
@@ -394,30 +449,14 @@ def forward(
     res = np.linalg.norm(np.einsum("nij,nj->ni", K, x) - rhs, axis=1)
     res_scale = np.linalg.norm(K, axis=(1, 2)) * np.linalg.norm(x, axis=1)
     res_scale += np.linalg.norm(rhs, axis=1)
-    residual = res / np.where(res_scale > 0, res_scale, 1.0)
-
     qdd = x[:, :nq]
-    lam = x[:, nq:]
     cr = np.linalg.norm(np.einsum("nij,nj->ni", Pq, qdd) - z, axis=1)
     cr_scale = np.linalg.norm(Pq, axis=(1, 2)) * np.linalg.norm(qdd, axis=1)
     cr_scale += np.linalg.norm(z, axis=1)
-    qk = qdd.reshape(n, nparts, COORDS_PER_PART)
-    omegadot = 2.0 * np.einsum("npij,npj->npi", world_E(L), qk[..., 3:])
-    return ForwardResult(
-        qddot=qdd,
-        acc=qk[..., :3].copy(),
-        omegadot=omegadot,
-        lam=lam,
-        kept=kept,
-        row_names=list(asm.row_names),
-        dropped_rows=[asm.row_names[i] for i in np.flatnonzero(~kept.all(axis=0))],
-        dropped_joints=[j for j in joint_names if j in drop],
-        unique=unique,
-        ambiguous_rows=list(ambiguous),
-        wrenches=asm.wrenches(state, lam),
-        rank=rank,
-        dof=nq - rank,
-        residual=residual,
-        constraint_residual=cr / np.where(cr_scale > 0, cr_scale, 1.0),
-        part_names=[p.name for p in mech.parts],
-    )
+    return {
+        "qddot": qdd,
+        "lam": x[:, nq:],
+        "kept": kept,
+        "residual": res / np.where(res_scale > 0, res_scale, 1.0),
+        "constraint_residual": cr / np.where(cr_scale > 0, cr_scale, 1.0),
+    }

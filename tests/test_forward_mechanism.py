@@ -500,8 +500,25 @@ def test_bad_inputs_are_one_sentence_errors():
         fw.forward(mech, state, {**loads, "J2": np.zeros((3, 6))})
     with pytest.raises(ValueError, match="expected \\(3, 10\\)"):
         fw.forward(mech, state, loads, pi=np.zeros((2, 10)))
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        fw.forward(mech, state, {"drive": np.full((3, 6), np.nan)})
+    with pytest.raises(ValueError, match="the state has 1 parts"):
+        fw.forward(mech, MechanismState(state.r[:, :1], state.L[:, :1]), loads)
     with pytest.raises(ValueError, match="singular"):  # massless parts, free to move
         fw.forward(mech, state, loads, pi=np.zeros((3, 10)))
+
+
+def test_blocks_of_samples_give_the_same_result(monkeypatch):
+    """The solve block by block (one sample per block) equals the solve in one block,
+    bit for bit (the same per-sample arithmetic)."""
+    _, state, loads = four_bar_run(n=7, seed=9)
+    mech = four_bar_mechanism("revolute")
+    a = fw.forward(mech, state, loads)
+    monkeypatch.setattr(fw, "BLOCK_BYTES", 1)
+    b = fw.forward(mech, state, loads)
+    for key in ("qddot", "lam", "kept", "residual", "constraint_residual"):
+        np.testing.assert_array_equal(getattr(b, key), getattr(a, key))
+    assert b.ambiguous_rows == a.ambiguous_rows
 
 
 def test_a_dropped_joint_with_its_reaction_applied_gives_the_same_motion():
