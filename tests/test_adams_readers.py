@@ -318,27 +318,28 @@ def test_xrf_truncated_file_keeps_complete_steps(tmp_path):
     assert any("ends at line" in n for n in t.notes)
 
 
-def test_xrf_bad_inputs_name_file_and_line(tmp_path):
-    bad = tmp_path / "bad.res"
-    bad.write_text(TOY.replace("</Step>\n</Data>\n</Analysis>", "</Stpe>\n</Data>\n</Analysis>"))
-    with pytest.raises(DataError, match=r"bad\.res, line \d+: not well-formed XML"):
+@pytest.mark.parametrize(
+    "name, old, new, message",
+    [
+        ("bad", "</Step>\n</Data>\n</Analysis>", "</Stpe>\n</Data>\n</Analysis>",
+         r"line \d+: not well-formed XML"),
+        ("short", "0.2 45 -2000 500 -90 3 8", "0.2 45 -2000 500 -90 3",
+         r"line 31: a 'dynamic' step has 6 values"),
+        ("word", "0.2 45 -2000", "0.2 forty-five -2000", r"line 31: step value 'forty-five'"),
+        ("unit", 'unitsValue="deg/sec"', 'unitsValue="furlong/sec"',
+         r"line 11: component B_XFORM\.WZ: unknown unit"),
+        ("back", "0.2 45", "0.05 45", r"line 31: time goes back"),
+    ],
+)  # fmt: skip
+def test_xrf_bad_inputs_name_file_and_line(tmp_path, name, old, new, message):
+    assert old in TOY
+    bad = tmp_path / f"{name}.res"
+    bad.write_text(TOY.replace(old, new))
+    with pytest.raises(DataError, match=rf"{name}\.res, {message}"):
         read_xrf(bad)
-    short = tmp_path / "short.res"
-    short.write_text(TOY.replace("0.2 45 -2000 500 -90 3 8", "0.2 45 -2000 500 -90 3"))
-    with pytest.raises(DataError, match=r"short\.res, line 31: a 'dynamic' step has 6 values"):
-        read_xrf(short)
-    nan = tmp_path / "word.res"
-    nan.write_text(TOY.replace("0.2 45 -2000", "0.2 forty-five -2000"))
-    with pytest.raises(DataError, match=r"word\.res, line 31: step value 'forty-five'"):
-        read_xrf(nan)
-    unit = tmp_path / "unit.res"
-    unit.write_text(TOY.replace('unitsValue="deg/sec"', 'unitsValue="furlong/sec"'))
-    with pytest.raises(DataError, match=r"unit\.res, line 11: component B_XFORM\.WZ: unknown unit"):
-        read_xrf(unit)
-    back = tmp_path / "back.res"
-    back.write_text(TOY.replace("0.2 45", "0.05 45"))
-    with pytest.raises(DataError, match=r"back\.res, line 31: time goes back"):
-        read_xrf(back)
+
+
+def test_xrf_absent_file(tmp_path):
     with pytest.raises(DataError, match=r"no such file"):
         read_xrf(tmp_path / "absent.res")
 

@@ -202,37 +202,16 @@ def test_expect_round_trip_and_drift(tmp_path):
             drifted += 1
     bad = tmp_path / "drift.json"
     bad.write_text(json.dumps(ref))
-    res = run(
-        "solve",
-        CONFIG,
-        DATA,
-        "--time",
-        "1.2",
-        "--method",
-        "paper",
-        "--expect",
-        bad,
-        "--rtol",
-        "1e-3",
-    )
+
+    def expect(rtol):
+        return run("solve", CONFIG, DATA, "--time", "1.2", "--method", "paper",
+                   "--expect", bad, "--rtol", rtol)  # fmt: skip
+
+    res = expect("1e-3")
     assert res.exit_code == 1
     assert f"{drifted} parameter(s) drifted" in res.stderr
     assert "B3.J11" in res.stderr and "in the reference" in res.stderr
-    # within tolerance passes
-    res = run(
-        "solve",
-        CONFIG,
-        DATA,
-        "--time",
-        "1.2",
-        "--method",
-        "paper",
-        "--expect",
-        bad,
-        "--rtol",
-        "0.02",
-    )
-    assert res.exit_code == 0
+    assert expect("0.02").exit_code == 0  # within tolerance passes
 
 
 @pytest.mark.parametrize(
