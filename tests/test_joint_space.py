@@ -187,35 +187,27 @@ def test_written_urdf_with_fixed_continuous_and_missing_meshes(tmp_path):
         np.testing.assert_allclose(W[k], Wp, rtol=0, atol=TOL * max(1.0, np.abs(Wp).max()))
 
 
-def test_paper_robot_torques_equal_the_newton_euler_generator(paper_robot):
-    """τ_j = M_j·u_j of the independent generator (sixdof_id.simulate), multisine states."""
+@pytest.mark.parametrize(
+    "name, seed, duration", [("paper_robot", 4, 2.0), ("branch_robot", 5, 1.0)]
+)
+def test_torques_equal_the_newton_euler_generator(request, name, seed, duration):
+    """τ_j = M_j·u_j of the independent generator (sixdof_id.simulate), multisine states,
+    on the paper robot and the branched one; the link origins are the generator's hinge
+    points and the joint axes its axes."""
     from sixdof_id import simulate as sim
 
-    tree = js.tree_from_robot(paper_robot)
-    t = np.linspace(0.0, 2.0, 41)
-    q, qd, qdd = sim.multisine_motion(6, seed=4)(t)
-    kin = sim.joint_kinematics(paper_robot, q, qd, qdd)
-    _, moment = sim.newton_euler(paper_robot, kin)
+    robot = request.getfixturevalue(name)
+    tree = js.tree_from_robot(robot)
+    t = np.linspace(0.0, duration, 41)
+    q, qd, qdd = sim.multisine_motion(robot.n_bodies, seed=seed)(t)
+    kin = sim.joint_kinematics(robot, q, qd, qdd)
+    _, moment = sim.newton_euler(robot, kin)
     tau_ref = np.einsum("nja,nja->nj", moment, kin["axis"])
     tau = js.inverse_dynamics(tree, q, qd, qdd)
     np.testing.assert_allclose(tau, tau_ref, rtol=0, atol=TOL * np.abs(tau_ref).max())
-    # the link origins are the hinge points of the generator
     fk = js.forward_kinematics(tree, q, qd, qdd)
     np.testing.assert_allclose(fk["o"], kin["hinge_point"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(fk["axis"], kin["axis"], rtol=0, atol=1e-12)
-
-
-def test_branch_robot_torques_equal_the_newton_euler_generator(branch_robot):
-    from sixdof_id import simulate as sim
-
-    tree = js.tree_from_robot(branch_robot)
-    t = np.linspace(0.0, 1.0, 21)
-    q, qd, qdd = sim.multisine_motion(6, seed=5)(t)
-    kin = sim.joint_kinematics(branch_robot, q, qd, qdd)
-    _, moment = sim.newton_euler(branch_robot, kin)
-    tau_ref = np.einsum("nja,nja->nj", moment, kin["axis"])
-    tau = js.inverse_dynamics(tree, q, qd, qdd)
-    np.testing.assert_allclose(tau, tau_ref, rtol=0, atol=TOL * np.abs(tau_ref).max())
 
 
 def test_regressor_is_linear_in_parameters_and_vectorized():
