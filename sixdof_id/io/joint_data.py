@@ -500,37 +500,30 @@ def prepare(data: JointData, cutoff: float | None = None, *, filter_=True) -> Jo
             return x
 
     qf = lp(data.q)
-    chain = [qf]  # q, q̇, q̈: each the logged signal or the derivative of the one before
-    for key, check in _DERIVATIVES.items():
+    chain, of = [qf], "positions"  # q, q̇, q̈: each logged or the derivative of the one before
+    for key, what, tol, derived_how, fmt, rejected in _DERIVATIVES:
         derived = np.gradient(chain[-1], t, axis=0)
-        chosen, deriv[key] = _logged_or_derived(getattr(data, key), derived, lp, notes, **check)
+        chosen, deriv[key] = _logged_or_derived(
+            getattr(data, key), derived, lp, notes, tol=tol, what=what, of=of,
+            derived_how=derived_how, fmt=fmt, rejected=rejected,
+        )  # fmt: skip
         chain.append(chosen)
+        of = what
     _, qd, qdd = chain
     return JointData(
         data.time, data.joint_names, qf, data.tau, qd, qdd, data.source, fc, notes, deriv
     )
 
 
-#: the derivatives :func:`prepare` fills, in order, and the wording and tolerance of the
-#: check of a logged one against the derivative of the signal before it
-_DERIVATIVES = {
-    "qd": dict(
-        tol=VELOCITY_AGREEMENT,
-        what="velocities",
-        of="positions",
-        derived_how="d/dt of the filtered positions",
-        fmt="{:.0f}",
-        rejected=" (over {limit}: wrong units or another signal?); derived ones used",
-    ),
-    "qdd": dict(
-        tol=ACCELERATION_AGREEMENT,
-        what="accelerations",
-        of="velocities",
-        derived_how="d/dt of the velocities",
-        fmt="{:.1f}",
-        rejected=" (over {limit}); not trusted, derived ones used",
-    ),
-}
+#: the derivatives :func:`prepare` fills, in order: (field, what they are, the relative RMS
+#: tolerance of a logged one against the derivative of the signal before, how the derived
+#: one is obtained, the format of a rejected one's disagreement in %, what the note adds)
+_DERIVATIVES = (
+    ("qd", "velocities", VELOCITY_AGREEMENT, "d/dt of the filtered positions", "{:.0f}",
+     " (over {limit}: wrong units or another signal?); derived ones used"),
+    ("qdd", "accelerations", ACCELERATION_AGREEMENT, "d/dt of the velocities", "{:.1f}",
+     " (over {limit}); not trusted, derived ones used"),
+)  # fmt: skip
 
 
 def _logged_or_derived(logged, derived, lp, notes, *, tol, what, of, derived_how, fmt, rejected):
