@@ -593,6 +593,111 @@ def test_paper_robot_forward_matches_the_generator_and_the_dense_solve(paper_rob
         np.testing.assert_allclose(T, Tm, rtol=0, atol=1e-11 * np.abs(s.moment).max())
 
 
+def _pinocchio_case(n=20, seed=3):
+    """A Pinocchio tree with a spherical (quaternion), a prismatic (unaligned axis) and two
+    revolute joints, full inertia tensors off the joint frames; random q, v, τ; q̈ from
+    ``pin.aba``.  Returns (mech, state, loads, acc (n, 4, 3), omegadot (n, 4, 3), the
+    joint wrenches of ``pin.rnea`` on each child about its frame origin (n, 4, 6), world)."""
+    pin = pytest.importorskip("pinocchio")
+    from sixdof_id.constraints import _frame_from_z
+
+    rng = np.random.default_rng(seed)
+    model = pin.Model()
+
+    def inertia(mass, com, principal):
+        Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        return pin.Inertia(mass, np.asarray(com, float), Q @ np.diag(principal) @ Q.T)
+
+    def place(rpy, xyz):
+        return pin.SE3(pin.rpy.rpyToMatrix(np.asarray(rpy, float)), np.asarray(xyz, float))
+
+    axis = unit(np.array([0.3, -0.5, 0.8]))
+    spec = [
+        # name, parent, joint model, our type, axis in the joint frame, placement, inertia
+        ("B1", 0, pin.JointModelSpherical(), "spherical", np.array([0.0, 0.0, 1.0]),
+         place([0.2, -0.1, 0.3], [0.1, 0.0, 0.5]),
+         inertia(4.0, [0.12, -0.05, 0.2], [0.08, 0.11, 0.15])),
+        ("B2", 1, pin.JointModelPrismaticUnaligned(axis), "translational", axis,
+         place([0.4, 0.2, -0.3], [0.3, 0.1, 0.2]),
+         inertia(2.5, [0.05, 0.15, -0.04], [0.02, 0.05, 0.06])),
+        ("B3", 2, pin.JointModelRY(), "revolute", np.array([0.0, 1.0, 0.0]),
+         place([-0.2, 0.5, 0.1], [0.0, 0.25, 0.1]),
+         inertia(1.2, [0.2, 0.03, 0.07], [0.004, 0.011, 0.013])),
+        ("B4", 1, pin.JointModelRX(), "revolute", np.array([1.0, 0.0, 0.0]),
+         place([0.3, -0.4, 0.6], [-0.2, 0.15, 0.1]),
+         inertia(1.8, [-0.06, 0.18, 0.05], [0.01, 0.02, 0.025])),
+    ]  # fmt: skip
+    ids, parts, markers, joints, forces = {}, [], {}, [], []
+    names = {0: GROUND}
+    for name, parent, jm, kind, ax, placement, I in spec:
+        jid = model.addJoint(parent, jm, placement, f"J_{name}")
+        model.appendBodyToJoint(jid, I, pin.SE3.Identity())
+        ids[name], names[jid] = jid, name
+        parts.append(Part(name, float(I.mass), I.lever.copy(), I.inertia.copy()))
+        Rm = _frame_from_z(ax)
+        markers[f"{name}_I"] = Marker(f"{name}_I", name, np.zeros(3), Rm)
+        markers[f"{name}_J"] = Marker(
+            f"{name}_J", names[parent], placement.translation.copy(), placement.rotation @ Rm
+        )
+        joints.append(JointSpec(f"J_{name}", kind, f"{name}_I", f"{name}_J"))
+        forces.append(ForceElement(f"tau_{name}", "sforce", f"{name}_I", f"{name}_J"))
+    mech = Mechanism(
+        "pin-tree", tuple(parts), markers, tuple(joints), tuple(forces), model.gravity.linear.copy()
+    )
+    data = model.createData()
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    out = {k: np.zeros((n, 4, 3)) for k in ("r", "v", "omega", "acc", "omegadot")}
+    R_all = np.zeros((n, 4, 3, 3))
+    wrench = np.zeros((n, 4, 6))
+    loads = {f"tau_{name}": np.zeros((n, 6)) for name in ids}
+    for k in range(n):
+        q = np.concatenate([unit(rng.normal(size=4)), rng.normal(size=3)])
+        v = rng.normal(size=model.nv)
+        tau = rng.normal(scale=5.0, size=model.nv)
+        a = pin.aba(model, data, q, v, tau)
+        pin.rnea(model, data, q, v, a)
+        f_local = {name: data.f[jid].copy() for name, jid in ids.items()}
+        pin.forwardKinematics(model, data, q, v, a)
+        for b, (name, jid) in enumerate(ids.items()):
+            R = data.oMi[jid].rotation
+            R_all[k, b] = R
+            out["r"][k, b] = data.oMi[jid].translation
+            out["v"][k, b] = pin.getVelocity(model, data, jid, LWA).linear
+            out["omega"][k, b] = pin.getVelocity(model, data, jid, LWA).angular
+            out["acc"][k, b] = pin.getClassicalAcceleration(model, data, jid, LWA).linear
+            out["omegadot"][k, b] = R @ data.a[jid].angular
+            f = f_local[name]  # parent → child through the joint, about its origin
+            wrench[k, b] = np.r_[R @ f.linear, R @ f.angular]
+            iv = model.joints[jid].idx_v
+            t = tau[iv : iv + model.joints[jid].nv]
+            w = loads[f"tau_{name}"]
+            if name == "B1":
+                w[k, 3:] = R @ t
+            elif name == "B2":
+                w[k, :3] = R @ (t[0] * axis)
+            else:
+                w[k, 3:] = R @ (t[0] * spec[b][4])
+    state = MechanismState(out["r"], quaternion_from_rotation(R_all), out["v"], out["omega"])
+    return mech, state, loads, out["acc"], out["omegadot"], wrench
+
+
+@pytest.mark.pinocchio
+def test_pinocchio_tree_forward_matches_aba():
+    """A 3-D tree (spherical, translational, two revolutes; frames off the centroids, full
+    inertia tensors; random states and joint efforts): r̈ of every joint frame and ω̇ equal
+    those of ``pin.aba`` to 1e-10 relative; each joint's wrench plus its effort equals
+    ``pin.rnea``'s joint force to 1e-10 relative."""
+    mech, state, loads, acc, omegadot, wrench = _pinocchio_case()
+    out = fw.forward(mech, state, loads)
+    assert out.unique and np.all(out.dof == 3 + 1 + 1 + 1)
+    assert _relerr(out.acc, acc) < 1e-10
+    assert _relerr(out.omegadot, omegadot) < 1e-10
+    for b, name in enumerate(("B1", "B2", "B3", "B4")):
+        F, T = out.wrenches[f"J_{name}"]
+        total = np.c_[F, T] + loads[f"tau_{name}"]
+        assert _relerr(total, wrench[:, b]) < 1e-10, name
+
+
 # ---------------------------------------------------------------------------------------
 # 4. real Adams runs
 # ---------------------------------------------------------------------------------------
