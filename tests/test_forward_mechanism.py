@@ -8,8 +8,10 @@
    Newton–Euler for the pin forces), written here without ``forward`` or ``joints``.  As
    a 3-D mechanism with four revolutes it is redundant by 3 rows (q̈ unique, λ not); with
    the last joint an ``inline`` primitive it is not (λ unique).
-3. A serial tree: the paper robot, against the independent generator ``simulate``
-   (Newton–Euler) and the project's dense Eq. (66) solve ``dynamics.forward_solve_dense``.
+3. Trees: the paper robot, against the independent generator ``simulate`` (Newton–Euler)
+   and the project's dense Eq. (66) solve ``dynamics.forward_solve_dense``; a 3-D
+   Pinocchio tree (spherical, translational, revolute joints) against ``pin.aba`` and the
+   joint forces of ``pin.rnea``.
 4. Real Adams runs in ``../shared/adams`` (skipped where absent): the recorded part
    accelerations and joint reactions from the recorded state and element results.
 """
@@ -685,17 +687,17 @@ def _pinocchio_case(n=20, seed=3):
 def test_pinocchio_tree_forward_matches_aba():
     """A 3-D tree (spherical, translational, two revolutes; frames off the centroids, full
     inertia tensors; random states and joint efforts): r̈ of every joint frame and ω̇ equal
-    those of ``pin.aba`` to 1e-10 relative; each joint's wrench plus its effort equals
-    ``pin.rnea``'s joint force to 1e-10 relative."""
+    those of ``pin.aba`` to 1e-12 relative (measured 1e-15); each joint's wrench plus its
+    effort equals ``pin.rnea``'s joint force to 1e-12 relative (measured 1e-15)."""
     mech, state, loads, acc, omegadot, wrench = _pinocchio_case()
     out = fw.forward(mech, state, loads)
     assert out.unique and np.all(out.dof == 3 + 1 + 1 + 1)
-    assert _relerr(out.acc, acc) < 1e-10
-    assert _relerr(out.omegadot, omegadot) < 1e-10
+    assert _relerr(out.acc, acc) < 1e-12
+    assert _relerr(out.omegadot, omegadot) < 1e-12
     for b, name in enumerate(("B1", "B2", "B3", "B4")):
         F, T = out.wrenches[f"J_{name}"]
         total = np.c_[F, T] + loads[f"tau_{name}"]
-        assert _relerr(total, wrench[:, b]) < 1e-10, name
+        assert _relerr(total, wrench[:, b]) < 1e-12, name
 
 
 # ---------------------------------------------------------------------------------------
