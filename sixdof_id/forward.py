@@ -60,6 +60,8 @@ BLOCK_BYTES = 64 * 2**20
 
 __all__ = [
     "ForwardResult",
+    "adams_loads",
+    "forward_adams",
     "applied_wrenches",
     "forward",
     "generalized_mass",
@@ -406,6 +408,52 @@ def forward(
         constraint_residual=out["constraint_residual"],
         part_names=[p.name for p in mech.parts],
     )
+
+
+# ---------------------------------------------------------------------------------------
+# Adams results
+# ---------------------------------------------------------------------------------------
+def adams_loads(mech, table, names, rows=None) -> dict[str, np.ndarray]:
+    """FX..TZ (n, 6) of the named joints and force elements from an Adams results table
+    (``io.adams``, SI: on the I part, ground axes, about the I-marker origin).  The result
+    set of each is found as ``identify_parts.find_result`` finds it (type and id, else the
+    name).  Raises DataError naming the file and the element without a result set."""
+    from .identify_parts import WRENCH_COMPONENTS, _kind_of, find_result
+    from .io import DataError
+    from .mechanism import ForceElement
+
+    frame = table.frame if rows is None else table.frame.iloc[rows]
+    results = (mech.data or {}).get("results") or {}
+    by_name = {el.name: el for el in (*mech.joints, *mech.forces)}
+    out = {}
+    for name in names:
+        el = by_name[name]
+        group = "forces" if isinstance(el, ForceElement) else "joints"
+        label = find_result(
+            table, group, el, _kind_of(el), (results.get(group) or {}).get(name), []
+        )
+        cols = [f"{label}.{c}" for c in WRENCH_COMPONENTS]
+        if label is None or any(c not in frame.columns for c in cols):
+            raise DataError(
+                f"{table.source}: no FX..TZ result set for {group[:-1]} {name!r}; the forward "
+                "solve applies its recorded wrench"
+            )
+        out[name] = frame[cols].to_numpy(dtype=float)
+    return out
+
+
+def forward_adams(mech, table, *, drop=(), pi=None, rows=None, tol: float = RANK_TOL):
+    """:func:`forward` on an Adams results table: the state of every part's ``_XFORM``
+    (``joints.check.state_from_adams``), the recorded FX..TZ of every force element (a
+    MOTION among them acts through its recorded reaction) and of every dropped joint.
+    Returns (ForwardResult, the recorded MechanismState, whose ``acc`` and ``omegadot``
+    the result's r̈ and ω̇ are to be compared with)."""
+    from .joints.check import state_from_adams
+
+    state = state_from_adams(mech, table, rows)
+    names = [j.name for j in mech.joints if j.name in set(drop)] + [f.name for f in mech.forces]
+    loads = adams_loads(mech, table, names, rows)
+    return forward(mech, state, loads, pi=pi, drop=drop, tol=tol), state
 
 
 def _solve_block(mech, asm, pis, state, applied, loads, tol) -> dict:

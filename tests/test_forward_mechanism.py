@@ -703,23 +703,16 @@ def test_pinocchio_tree_forward_matches_aba():
 # ---------------------------------------------------------------------------------------
 # 4. real Adams runs
 # ---------------------------------------------------------------------------------------
-def adams_case(name):
-    from sixdof_id.identify_parts import WRENCH_COMPONENTS, find_result
+def adams_case(name, drop=()):
+    """(mech, table, forward result, recorded state, recorded joint FX..TZ) of a run."""
     from sixdof_id.io.adams import read_adams
     from sixdof_id.io.adm import read_adm, to_mechanism
-    from sixdof_id.joints.check import state_from_adams
 
     mech = to_mechanism(read_adm(ADAMS / f"{name}.adm"))
     table = read_adams(ADAMS / f"{name}.res")
-    state = state_from_adams(mech, table)
-
-    def wrench(el, group, kind):
-        label = find_result(table, group, el, kind, None, [])
-        return table.frame[[f"{label}.{c}" for c in WRENCH_COMPONENTS]].to_numpy(float)
-
-    forces = {f.name: wrench(f, "forces", f.kind) for f in mech.forces}
-    joints = {j.name: wrench(j, "joints", "joint") for j in mech.joints}
-    return mech, state, forces, joints
+    out, state = fw.forward_adams(mech, table, drop=drop)
+    joints = fw.adams_loads(mech, table, [j.name for j in mech.joints])
+    return mech, table, out, state, joints
 
 
 def _acc_error(out, state):
@@ -736,17 +729,16 @@ def test_scara_forward_reproduces_the_recorded_accelerations_and_reactions():
     of the record's largest (measured 7e-15) and every joint's FX..TZ to 1e-12 of its
     largest (measured 4e-16); the same with FIX replaced by its recorded reaction.
     Replacing every joint leaves the massless Link1 free: singular, said so."""
-    mech, state, forces, joints = adams_case("scara")
-    out = fw.forward(mech, state, forces)
+    mech, table, out, state, joints = adams_case("scara")
     assert out.unique and _acc_error(out, state) < 1e-12
     for j in mech.joints:
         F, T = out.wrenches[j.name]
         w = joints[j.name]
         np.testing.assert_allclose(np.c_[F, T], w, rtol=0, atol=1e-12 * np.abs(w).max())
-    out2 = fw.forward(mech, state, {**forces, "FIX": joints["FIX"]}, drop=["FIX"])
+    out2, _ = fw.forward_adams(mech, table, drop=["FIX"])
     assert out2.dropped_joints == ["FIX"] and _acc_error(out2, state) < 1e-12
     with pytest.raises(ValueError, match="singular"):
-        fw.forward(mech, state, {**forces, **joints}, drop=list(joints))
+        fw.forward_adams(mech, table, drop=list(joints))
 
 
 @needs_adams
@@ -756,14 +748,20 @@ def test_pendulum_forward_reproduces_the_recorded_accelerations():
     JOINT_1's acceleration rows only to 7e-7 relative (``check``), and the forward solve
     meets them exactly.  With JOINT_1 replaced by its recorded reaction: 1e-10 (measured
     1.7e-12), and JOINT_2's reaction to 1e-10 of its largest."""
-    mech, state, forces, joints = adams_case("pendulum")
-    out = fw.forward(mech, state, forces)
+    mech, table, out, state, joints = adams_case("pendulum")
     assert out.unique and _acc_error(out, state) < 1e-5
-    out1 = fw.forward(mech, state, {**forces, "JOINT_1": joints["JOINT_1"]}, drop=["JOINT_1"])
+    out1, _ = fw.forward_adams(mech, table, drop=["JOINT_1"])
     assert _acc_error(out1, state) < 1e-10
     F, T = out1.wrenches["JOINT_2"]
     w = joints["JOINT_2"]
     np.testing.assert_allclose(np.c_[F, T], w, rtol=0, atol=1e-10 * np.abs(w).max())
+    import dataclasses
+
+    from sixdof_id.io import DataError
+
+    cut = table.frame.drop(columns=[c for c in table.frame.columns if c.startswith("JOINT_1.")])
+    with pytest.raises(DataError, match="no FX..TZ result set for joint 'JOINT_1'"):
+        fw.adams_loads(mech, dataclasses.replace(table, frame=cut), ["JOINT_1"])
 
 
 @needs_adams
@@ -772,8 +770,7 @@ def test_rpr3_static_run_redundant_constraints():
     dropped (those the rank diagnosis names), dof 3, λ = 0 and flagged not unique."""
     from sixdof_id.joints import diagnose
 
-    mech, state, forces, _ = adams_case("RPR3")
-    out = fw.forward(mech, state, forces)
+    mech, _, out, state, _ = adams_case("RPR3")
     assert len(out.row_names) == 99 and len(out.dropped_rows) == 25
     assert set(out.dropped_rows) == set(diagnose(mech)["redundant_rows"])
     assert np.all(out.dof == 3) and not out.unique
