@@ -49,7 +49,7 @@ import numpy as np
 import pandas as pd
 
 from . import DataError, require_file
-from .units import KINDS, UnitError, UnitSystem, canonical_kind, parse_unit
+from .units import UnitError, UnitSystem, canonical_kind, kind_of_dimension, parse_unit
 
 __all__ = [
     "AdamsTable",
@@ -168,13 +168,6 @@ def component_kind(component: str) -> str | None:
         return "acceleration"
     if _QUATERNION.match(name):
         return "dimensionless"
-    return None
-
-
-def _kind_of_dim(dim: tuple[int, ...]) -> str | None:
-    for name, d in KINDS.items():
-        if d == dim:
-            return name
     return None
 
 
@@ -516,7 +509,7 @@ def _component_unit(
             scale, dim = parse_unit(text)
         except UnitError as exc:
             raise _err(path, f"component {comp.entity}.{comp.name}: {exc}", comp.line) from None
-        return text, scale, _kind_of_dim(dim)
+        return text, scale, kind_of_dimension(dim)
     return "", 1.0, "dimensionless"
 
 

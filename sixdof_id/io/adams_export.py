@@ -533,15 +533,15 @@ def _xrf_text(ex: _Export) -> str:
     sep = sep.astype(str)
     zeros = np.zeros((1, m))
     text = "\n".join(lines) + "\n"
-    text += '<Data name="modelInput_001" id="1">\n'
-    text += _block(zeros, "%.17g", sep, '<Step type="input">\n', "</Step>\n")
-    text += "</Data>\n"
-    text += '<Data name="initialConditions_001" id="2">\n'
-    text += _block(values[:1], "%.17g", sep, '<Step type="initialConditions">\n', "</Step>\n")
-    text += "</Data>\n"
-    text += '<Data name="dynamic_001" id="3">\n'
-    text += _block(values, "%.17g", sep, '<Step type="dynamic">\n', "</Step>\n")
-    text += "</Data>\n"
+    blocks = (  # <Data> name, step type, its steps
+        ("modelInput", "input", zeros),
+        ("initialConditions", "initialConditions", values[:1]),
+        ("dynamic", "dynamic", values),
+    )
+    for k, (data_name, step_type, rows) in enumerate(blocks, start=1):
+        text += f'<Data name="{data_name}_001" id="{k}">\n'
+        text += _block(rows, "%.17g", sep, f'<Step type="{step_type}">\n', "</Step>\n")
+        text += "</Data>\n"
     text += '<TerminationStatus runTermObject="" runStatus="Successful" />\n'
     text += "</Analysis>\n</Results>\n"
     return text

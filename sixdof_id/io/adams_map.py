@@ -72,6 +72,13 @@ OMEGA = ("WX", "WY", "WZ")
 OMEGADOT = ("WDX", "WDY", "WDZ")
 ACC = ("ACCX", "ACCY", "ACCZ")
 WRENCH = ("FX", "FY", "FZ", "TX", "TY", "TZ")
+#: the motion components read from a part result (ω, ω̇, acceleration of the part frame's
+#: origin), with their names for messages
+_MOTION = (
+    (OMEGA, "angular velocity"),
+    (OMEGADOT, "angular acceleration"),
+    (ACC, "acceleration of the part frame"),
+)
 #: |‖frame‖ − 1| allowed for a ``frame`` quaternion (then normalized)
 FRAME_UNIT_TOL = 1e-6
 #: how many names an error message lists before "…"
@@ -624,20 +631,9 @@ def samples_from_table(table, robot, mapping: AdamsMapping | None = None) -> Sam
     for b, part in enumerate(mapping.bodies):
         name = _part_result(results, src, part)
         R = _orientation(results, table, name, part)
-        w = _values(
-            table,
-            _columns(results, src, part.key, name, OMEGA, "angular velocity"),
-            part.key,
-        )
-        wd = _values(
-            table,
-            _columns(results, src, part.key, name, OMEGADOT, "angular acceleration"),
-            part.key,
-        )
-        a_o = _values(
-            table,
-            _columns(results, src, part.key, name, ACC, "acceleration of the part frame"),
-            part.key,
+        w, wd, a_o = (
+            _values(table, _columns(results, src, part.key, name, comps, what), part.key)
+            for comps, what in _MOTION
         )
         r = np.einsum("nij,j->ni", R, part.cm_offset * scale)
         acc[:, b] = a_o + np.cross(wd, r) + np.cross(w, np.cross(w, r))

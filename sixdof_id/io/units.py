@@ -28,6 +28,7 @@ __all__ = [
     "canonical_kind",
     "factor",
     "kind_of",
+    "kind_of_dimension",
     "parse_unit",
     "si_unit",
 ]
@@ -289,6 +290,11 @@ def canonical_kind(kind: str) -> str:
 def kind_of(unit: str) -> str | None:
     """The kind whose dimension ``unit`` has (``torque`` for ``N*m``), or None."""
     _, dim = parse_unit(unit)
+    return kind_of_dimension(dim)
+
+
+def kind_of_dimension(dim: Dim) -> str | None:
+    """The kind of dimension ``dim`` (exponents of length, mass, time, angle), or None."""
     for name, d in KINDS.items():
         if d == dim:
             return name
