@@ -751,6 +751,8 @@ def _is_number(text: str) -> bool:
 
 
 def _read_lines(path: Path) -> list[str]:
+    """The lines of the text file ``path`` (DataError where it is missing or unreadable)."""
+    require_file(path)
     try:
         with open(path, encoding="utf-8", errors="replace", newline="") as fh:
             return fh.read().splitlines()
@@ -839,7 +841,6 @@ def read_spreadsheet(
     ``.model.analysis.result_set.COMPONENT`` are in ``full_names``.
     """
     path = Path(path)
-    require_file(path)
     lines = _read_lines(path)
     if not lines:
         raise _err(path, "the file is empty")
@@ -988,7 +989,6 @@ def read_table_export(
     value), with a note.
     """
     path = Path(path)
-    require_file(path)
     lines = _read_lines(path)
     nonblank = [k for k, line in enumerate(lines) if line.strip()]
     if not nonblank:
