@@ -74,7 +74,7 @@ def _footnotes(notes: list[str]) -> list[str]:
     return [f"[{k + 1}] {n}" for k, n in enumerate(notes)]
 
 
-def _md_table(header, rows, escape_pipes: bool = False) -> list[str]:
+def markdown_table(header, rows, escape_pipes: bool = False) -> list[str]:
     """A Markdown table: header, rule and one line per row (``|`` in cells escaped when
     ``escape_pipes``)."""
     if escape_pipes:
@@ -86,7 +86,7 @@ def _md_table(header, rows, escape_pipes: bool = False) -> list[str]:
 
 def _md_param_table(title: str, header, rows, notes: list[str]) -> list[str]:
     """A parameter table (Table 2 or --params full) as Markdown, with its footnotes."""
-    out = [f"## {title}", "", *_md_table(header, rows, escape_pipes=True)]
+    out = [f"## {title}", "", *markdown_table(header, rows, escape_pipes=True)]
     if notes:
         out += [""] + [f"{n}  " for n in notes]
     return out
@@ -221,9 +221,9 @@ def to_markdown(result: dict) -> str:
     for t in times[:MAX_LAMBDA_TABLES]:
         header, rows = _lambda_grid(result, t)
         out += ["", f"## Lagrange multipliers at t = {t:g} s (Table 3 layout)", ""]
-        out += _md_table(header, rows)
+        out += markdown_table(header, rows)
         out += ["", f"## Ideal hinge constraint wrenches at t = {t:g} s (world, on the outer body)"]
-        out += ["", *_md_table(WRENCH_HEADER, _wrench_rows(result, t))]
+        out += ["", *markdown_table(WRENCH_HEADER, _wrench_rows(result, t))]
     if len(times) > MAX_LAMBDA_TABLES:
         out += ["", f"(λ at {len(times) - MAX_LAMBDA_TABLES} more sample times: see --format json)"]
     out += ["", "## Diagnostics", ""]
@@ -537,7 +537,7 @@ def _full_diag(result: dict) -> list[str]:
 def to_markdown_full(result: dict) -> str:
     rows, notes = _full_rows(result)
     out = _md_param_table(FULL_TITLE, FULL_HEADER, rows, notes)
-    out += ["", "## Parts", "", *_md_table(PART_HEADER, _part_rows(result))]
+    out += ["", "## Parts", "", *markdown_table(PART_HEADER, _part_rows(result))]
     out += ["", "## Diagnostics", ""] + [f"- {line}" for line in _full_diag(result)]
     return "\n".join(out) + "\n"
 

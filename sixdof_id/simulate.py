@@ -610,13 +610,19 @@ def read_joint_trajectory(path, robot: Robot) -> TabulatedMotion:
 # ---------------------------------------------------------------------------------------
 # the generator
 # ---------------------------------------------------------------------------------------
-def sample_times(duration: float, rate: float) -> np.ndarray:
-    """t_k = k / rate for k = 0..round(duration·rate), shape (n,), s (2 s at 1 kHz: 2001)."""
+def _duration_and_rate(duration, rate) -> tuple[float, float]:
+    """(duration s, rate Hz) as floats; ValueError unless both are positive and finite."""
     duration, rate = float(duration), float(rate)
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"Expected a positive duration in s, got {duration!r}")
     if not (math.isfinite(rate) and rate > 0):
         raise ValueError(f"Expected a positive sampling rate in Hz, got {rate!r}")
+    return duration, rate
+
+
+def sample_times(duration: float, rate: float) -> np.ndarray:
+    """t_k = k / rate for k = 0..round(duration·rate), shape (n,), s (2 s at 1 kHz: 2001)."""
+    duration, rate = _duration_and_rate(duration, rate)
     n = int(round(duration * rate)) + 1
     return np.arange(n) / rate
 
@@ -670,11 +676,7 @@ def estimate_size(n_bodies: int, duration: float, rate: float) -> SizeEstimate:
     """The size of a record of ``duration`` s at ``rate`` Hz, before generating anything.
 
     Raises ValueError for a duration or rate that is not a positive finite number."""
-    duration, rate = float(duration), float(rate)
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"Expected a positive duration in s, got {duration!r}")
-    if not (math.isfinite(rate) and rate > 0):
-        raise ValueError(f"Expected a positive sampling rate in Hz, got {rate!r}")
+    duration, rate = _duration_and_rate(duration, rate)
     n = duration * rate + 1.0
     if not math.isfinite(n):
         raise SizeError(f"{duration:g} s at {rate:g} Hz is not a finite number of samples")

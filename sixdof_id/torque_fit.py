@@ -529,9 +529,9 @@ def format_fit(result: dict, fmt: str = "table") -> str:
 
 def _table(header, rows, md):
     if md:
-        out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-        out += ["| " + " | ".join(r) + " |" for r in rows]
-        return out
+        from .report import markdown_table
+
+        return markdown_table(header, rows)
     widths = [max(len(str(x)) for x in col) for col in zip(header, *rows, strict=True)]
     fmt_row = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)).rstrip()  # noqa: E731
     return [fmt_row(header)] + [fmt_row(r) for r in rows]
