@@ -32,6 +32,7 @@ from sixdof_id.io.adams import read_spreadsheet, read_xrf
 from sixdof_id.io.adams_export import (
     centroid_motion,
     default_mapping,
+    write_adams,
     write_spreadsheet,
     write_xrf,
 )
@@ -199,6 +200,24 @@ def test_xrf_part_frame_is_not_the_centroid(robot, files, loaded):
         v = table.frame[[f"PART_{body}_XFORM.V{c}" for c in "XYZ"]].to_numpy()
         dx = np.gradient(x, t, axis=0)
         assert np.max(np.abs(dx[1:-1] - v[1:-1])) <= 1e-5 * np.max(np.abs(v))
+
+
+def test_write_adams_is_both_writers(robot, loaded, tmp_path):
+    """write_xrf / write_spreadsheet are write_adams with their format; an unknown format
+    is refused before anything is written."""
+    samples = loaded["wide_csv"]
+    opts = dict(shuffle_seed=3, model="M", analysis="A", date="2020-01-02 03:04:05")
+    for fmt, write in (("xrf", write_xrf), ("spreadsheet", write_spreadsheet)):
+        (tmp_path / "a").mkdir(exist_ok=True)
+        (tmp_path / "b").mkdir(exist_ok=True)
+        write_adams(samples, robot, tmp_path / "a" / "run.out", format=fmt, **opts)
+        write(samples, robot, tmp_path / "b" / "run.out", **opts)
+        text = (tmp_path / "a" / "run.out").read_bytes()
+        assert text == (tmp_path / "b" / "run.out").read_bytes()
+        assert b"03:04:05" in text and b"M" in text
+    with pytest.raises(ValueError, match=r"`format` one of spreadsheet, xrf, got 'csv'"):
+        write_adams(samples, robot, tmp_path / "c.csv", format="csv")
+    assert not (tmp_path / "c.csv").exists()
 
 
 def test_spreadsheet_layout(files):

@@ -19,6 +19,7 @@ from sixdof_id.io.adams import (
     read_table_export,
     read_xrf,
 )
+from sixdof_id.io.adm import parse_adm
 from sixdof_id.io.detect import sniff_format
 
 ADAMS = Path(__file__).resolve().parents[1].parent / "shared" / "adams"
@@ -569,3 +570,17 @@ def test_component_kinds():
     assert component_kind("TMAG") == "torque"
     assert component_kind("cm_ACCY") == "acceleration"
     assert component_kind("Q") is None
+
+
+@pytest.mark.parametrize(
+    "read",
+    [read_xrf, read_spreadsheet, read_table_export, read_adams, sniff_format, parse_adm],
+    ids=lambda f: f.__name__,
+)
+def test_every_reader_names_a_missing_path_or_a_folder(read, tmp_path):
+    """The readers share one check (``io.require_file``): the same sentence from each."""
+    absent = tmp_path / "absent.dat"
+    with pytest.raises(DataError, match=rf"^{re.escape(str(absent))}: no such file$"):
+        read(absent)
+    with pytest.raises(DataError, match=rf"^{re.escape(str(tmp_path))}: not a file$"):
+        read(tmp_path)
