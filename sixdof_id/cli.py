@@ -396,8 +396,7 @@ def solve(config, data, solve_args, fmt, output, params, series):
     from . import report
     from .solve import solve_file
 
-    if solve_args.time_ and solve_args.times:
-        raise UserError("--time and --times are exclusive; give one of them")
+    solve_args.check_times()
     robot = _load_robot(config, mechanism=True)
     expect = solve_args.expect
     reference = _read_expect(expect) if expect else None

@@ -49,8 +49,7 @@ def batch_command(config, data, output_dir, workers, scheduler, solve_args, fmt)
     from . import batch as bt
     from .cli import EXIT_EXPECT_FAILED, UserError, _load_robot, _read_expect, _run
 
-    if solve_args.time_ and solve_args.times:
-        raise UserError("--time and --times are exclusive; give one of them")
+    solve_args.check_times()
     _load_robot(config)  # a bad config is one sentence before any work
     expect, rtol, atol = solve_args.expect, solve_args.rtol, solve_args.atol
     reference = _read_expect(expect) if expect else None

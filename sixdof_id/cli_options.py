@@ -138,6 +138,13 @@ class SolveArgs(SimpleNamespace):
     """The parsed :data:`SOLVE_OPTIONS` of one command, by their parameter names
     (``time_``, ``times``, ``method``, ``form``, ``expect``, ``rtol``, ``atol``, …)."""
 
+    def check_times(self) -> None:
+        """``--time`` and ``--times`` exclude each other (UserError, one sentence)."""
+        if self.time_ and self.times:
+            from .cli import UserError
+
+            raise UserError("--time and --times are exclusive; give one of them")
+
     def job_options(self, cls=SolveOptions, **extra) -> SolveOptions:
         """The library's options (``cls``: :class:`SolveOptions` or a subclass, with the
         ``extra`` fields): ``--filter`` parsed (UserError, one sentence, if malformed),
