@@ -153,15 +153,7 @@ def constraint_values(robot, r: np.ndarray, L: np.ndarray, form: str = "dot") ->
     """
     r = np.asarray(r, dtype=float)
     L = np.asarray(L, dtype=float)
-    K = _kins(L, r=r)
-    n = L.shape[0]
-    nr = Revolute.n_rows
-    out = np.zeros((n, ROWS_PER_HINGE * len(robot.joints)))
-    for j, jt in enumerate(hinge_joints(robot, form)):
-        r0 = ROWS_PER_HINGE * j
-        out[:, r0 : r0 + nr] = jt.phi(K[jt.i_part], K[jt.j_part])
-        out[:, r0 + nr] = normalization_phi(L[:, jt.i_part])
-    return out
+    return _stack_rows(robot, form, _kins(L, r=r), Revolute.phi, normalization_phi, L)
 
 
 def zeta(robot, L: np.ndarray, Ldot: np.ndarray, form: str = "dot", A=None) -> np.ndarray:
@@ -173,14 +165,19 @@ def zeta(robot, L: np.ndarray, Ldot: np.ndarray, form: str = "dot", A=None) -> n
     """
     L = np.asarray(L, dtype=float)
     Ldot = np.asarray(Ldot, dtype=float)
-    K = _kins(L, A, Ld=Ldot)
-    n = L.shape[0]
+    return _stack_rows(robot, form, _kins(L, A, Ld=Ldot), Revolute.zeta, normalization_zeta, Ldot)
+
+
+def _stack_rows(robot, form, K, joint_rows, normalization_row, x) -> np.ndarray:
+    """(n, 6·n_hinges): hinge j's Revolute rows ``joint_rows(jt, K_child, K_parent)`` (5,
+    e.g. ``Revolute.phi``) and its child's normalization row ``normalization_row(x[:,
+    child])`` (1), stacked in hinge order; K : :func:`_kins`."""
     nr = Revolute.n_rows
-    out = np.zeros((n, ROWS_PER_HINGE * len(robot.joints)))
+    out = np.zeros((x.shape[0], ROWS_PER_HINGE * len(robot.joints)))
     for j, jt in enumerate(hinge_joints(robot, form)):
         r0 = ROWS_PER_HINGE * j
-        out[:, r0 : r0 + nr] = jt.zeta(K[jt.i_part], K[jt.j_part])
-        out[:, r0 + nr] = normalization_zeta(Ldot[:, jt.i_part])
+        out[:, r0 : r0 + nr] = joint_rows(jt, K[jt.i_part], K[jt.j_part])
+        out[:, r0 + nr] = normalization_row(x[:, jt.i_part])
     return out
 
 
