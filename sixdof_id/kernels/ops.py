@@ -22,25 +22,25 @@ from __future__ import annotations
 import numpy as np
 
 
+def _times_constant(x, c):
+    """x·c for a float constant c, with its exact 0 and ±1 folded."""
+    if c == 0.0:
+        return 0.0
+    if c == 1.0:
+        return x
+    if c == -1.0:
+        return -x
+    return x * c
+
+
 def mul(a, b):
     """a·b, with exact 0 and ±1 of float operands folded."""
     if isinstance(a, float):
-        if a == 0.0:
-            return 0.0
-        if isinstance(b, float):
+        if isinstance(b, float) and a != 0.0:
             return a * b
-        if a == 1.0:
-            return b
-        if a == -1.0:
-            return -b
-        return a * b
+        return _times_constant(b, a)
     if isinstance(b, float):
-        if b == 0.0:
-            return 0.0
-        if b == 1.0:
-            return a
-        if b == -1.0:
-            return -a
+        return _times_constant(a, b)
     return a * b
 
 
