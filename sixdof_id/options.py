@@ -60,10 +60,14 @@ class SolveOptions:
         return self.times_spec is not None and self.times_spec.strip().lower() == "all"
 
 
+def merged(options: SolveOptions | None = None, **kw) -> SolveOptions:
+    """``options`` (default: :class:`SolveOptions()`) with the fields named in ``kw``
+    replaced; TypeError for a name that is not a field."""
+    return replace(SolveOptions() if options is None else options, **kw)
+
+
 def split_options(options: SolveOptions | None, kw: dict) -> tuple[SolveOptions, dict]:
-    """(``options`` — default :class:`SolveOptions()` — with the fields named in ``kw``
-    replaced, the keywords of ``kw`` that are not fields)."""
+    """(:func:`merged` with the keywords of ``kw`` that are fields, the other keywords)."""
     names = {f.name for f in fields(SolveOptions)}
     own = {k: v for k, v in kw.items() if k in names}
-    rest = {k: v for k, v in kw.items() if k not in names}
-    return replace(SolveOptions() if options is None else options, **own), rest
+    return merged(options, **own), {k: v for k, v in kw.items() if k not in names}

@@ -9,7 +9,7 @@ computes λ and the hinge constraint wrenches at every chosen sample, runs the c
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from .identify import (
     regressors,
     structural_analysis,
 )
-from .options import DEFAULT_ENGINE, SolveOptions, split_options
+from .options import DEFAULT_ENGINE, SolveOptions, merged, split_options
 from .state import state_from_samples
 
 #: relative data residual ‖Φ_q·q̈ − ζ‖ above which the data do not fit the model
@@ -714,7 +714,7 @@ def solve_file(
     """
     from .io.load import load_samples
 
-    opts = replace(SolveOptions() if options is None else options, **kw)
+    opts = merged(options, **kw)
     plain = not opts.robust and not opts.times
     if plain and opts.every_sample and str(path) != "-" and _is_wide_csv(robot, path):
         if opts.chunk_rows is not None or should_stream(robot, path):
@@ -776,7 +776,7 @@ def solve_stream(
     from .identify import add_statistics
     from .io.wide_csv import data_options, estimate_rows, iter_wide_csv
 
-    options = replace(SolveOptions() if options is None else options, **kw)
+    options = merged(options, **kw)
     if options.times or options.robust:
         raise ValueError("solve_stream takes every sample without noise options")
     method, form = options.method, options.form
