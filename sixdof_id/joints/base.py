@@ -396,6 +396,11 @@ class Joint:
     type_name: ClassVar[str] = ""
     options_spec: ClassVar[dict[str, Option]] = {}
     free: ClassVar[tuple[str, ...]] = ()
+    #: the joint's constraint blocks, in row order: ``"point"`` (the origins coincide),
+    #: ``"dot1 a b"`` (the I marker's axis a ⟂ the J marker's axis b) and ``"dot2 b"`` (the
+    #: I origin in the J marker's plane normal to its axis b); a joint whose rows depend on
+    #: its options overrides :meth:`make_blocks` instead
+    rows: ClassVar[tuple[str, ...]] = ()
     n_rows: ClassVar[int] = 0
     doc_rows: ClassVar[str] = ""
 
@@ -451,39 +456,27 @@ class Joint:
         dummy = cls("_", np.zeros(3), np.eye(3), np.zeros(3), np.eye(3), options=options)
         return dummy.labels
 
-    # ---- marker axes ------------------------------------------------------------------
-    def xI(self):
-        return self.R_I[:, 0]
+    # ---- marker axes and blocks -----------------------------------------------------
+    def axis(self, marker: str, a: str) -> np.ndarray:
+        """The axis ``a`` ('x', 'y' or 'z') of the I or J marker (``marker``), in its part
+        frame (3,)."""
+        return (self.R_I if marker == "I" else self.R_J)[:, "xyz".index(a)]
 
-    def yI(self):
-        return self.R_I[:, 1]
-
-    def zI(self):
-        return self.R_I[:, 2]
-
-    def xJ(self):
-        return self.R_J[:, 0]
-
-    def yJ(self):
-        return self.R_J[:, 1]
-
-    def zJ(self):
-        return self.R_J[:, 2]
-
-    # block factories used by the subclasses
     def point(self):
         return PointCoincidence(self.s_I, self.s_J)
 
     def dot1(self, a: str, b: str):
         """dot-1 between the I marker's axis ``a`` and the J marker's axis ``b``."""
-        return Dot1(getattr(self, a + "I")(), getattr(self, b + "J")(), f"dot1_{a}{b}")
+        return Dot1(self.axis("I", a), self.axis("J", b), f"dot1_{a}{b}")
 
     def dot2(self, b: str):
         """dot-2: the I origin in the J marker's plane normal to its axis ``b``."""
-        return Dot2(getattr(self, b + "J")(), self.s_I, self.s_J, f"dot2_{b}")
+        return Dot2(self.axis("J", b), self.s_I, self.s_J, f"dot2_{b}")
 
     def make_blocks(self) -> list:
-        raise NotImplementedError
+        """The blocks of :attr:`rows`."""
+        kinds = {"point": self.point, "dot1": self.dot1, "dot2": self.dot2}
+        return [kinds[kind](*axes) for kind, *axes in (r.split() for r in self.rows)]
 
     # ---- rows -------------------------------------------------------------------------
     @property

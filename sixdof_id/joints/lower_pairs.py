@@ -39,7 +39,7 @@ class Revolute(Joint):
 
     def make_blocks(self):
         if self.options["form"] == "paper":
-            rot = [PaperAxis(self.zI(), self.zJ())]
+            rot = [PaperAxis(self.axis("I", "z"), self.axis("J", "z"))]
         else:
             rot = [self.dot1("z", "x"), self.dot1("z", "y")]
         return [self.point(), *rot]
@@ -51,15 +51,7 @@ class Translational(Joint):
 
     type_name = "translational"
     free = ("tz",)
-
-    def make_blocks(self):
-        return [
-            self.dot1("z", "x"),
-            self.dot1("z", "y"),
-            self.dot1("x", "y"),
-            self.dot2("x"),
-            self.dot2("y"),
-        ]
+    rows = ("dot1 z x", "dot1 z y", "dot1 x y", "dot2 x", "dot2 y")
 
 
 @register
@@ -69,9 +61,7 @@ class Cylindrical(Joint):
 
     type_name = "cylindrical"
     free = ("tz", "rz")
-
-    def make_blocks(self):
-        return [self.dot1("z", "x"), self.dot1("z", "y"), self.dot2("x"), self.dot2("y")]
+    rows = ("dot1 z x", "dot1 z y", "dot2 x", "dot2 y")
 
 
 @register
@@ -80,9 +70,7 @@ class Spherical(Joint):
 
     type_name = "spherical"
     free = ("rx", "ry", "rz")
-
-    def make_blocks(self):
-        return [self.point()]
+    rows = ("point",)
 
 
 @register
@@ -92,9 +80,7 @@ class Universal(Joint):
 
     type_name = "universal"
     free = ("rz", "rz_i")
-
-    def make_blocks(self):
-        return [self.point(), self.dot1("z", "z")]
+    rows = ("point", "dot1 z z")
 
 
 @register
@@ -104,9 +90,7 @@ class Hooke(Joint):
 
     type_name = "hooke"
     free = ("ry", "rx_i")
-
-    def make_blocks(self):
-        return [self.point(), self.dot1("x", "y")]
+    rows = ("point", "dot1 x y")
 
 
 @register
@@ -115,9 +99,7 @@ class Planar(Joint):
 
     type_name = "planar"
     free = ("tx", "ty", "rz")
-
-    def make_blocks(self):
-        return [self.dot1("z", "x"), self.dot1("z", "y"), self.dot2("z")]
+    rows = ("dot1 z x", "dot1 z y", "dot2 z")
 
 
 @register
@@ -126,6 +108,4 @@ class Fixed(Joint):
 
     type_name = "fixed"
     free = ()
-
-    def make_blocks(self):
-        return [self.point(), self.dot1("z", "x"), self.dot1("z", "y"), self.dot1("x", "y")]
+    rows = ("point", "dot1 z x", "dot1 z y", "dot1 x y")

@@ -21,9 +21,7 @@ class AtPoint(Joint):
 
     type_name = "atpoint"
     free = ("rx", "ry", "rz")
-
-    def make_blocks(self):
-        return [self.point()]
+    rows = ("point",)
 
 
 @register
@@ -32,9 +30,7 @@ class Inline(Joint):
 
     type_name = "inline"
     free = ("tz", "rx", "ry", "rz")
-
-    def make_blocks(self):
-        return [self.dot2("x"), self.dot2("y")]
+    rows = ("dot2 x", "dot2 y")
 
 
 @register
@@ -43,9 +39,7 @@ class Inplane(Joint):
 
     type_name = "inplane"
     free = ("tx", "ty", "rx", "ry", "rz")
-
-    def make_blocks(self):
-        return [self.dot2("z")]
+    rows = ("dot2 z",)
 
 
 @register
@@ -54,9 +48,7 @@ class Orientation(Joint):
 
     type_name = "orientation"
     free = ("tx", "ty", "tz")
-
-    def make_blocks(self):
-        return [self.dot1("z", "x"), self.dot1("z", "y"), self.dot1("x", "y")]
+    rows = ("dot1 z x", "dot1 z y", "dot1 x y")
 
 
 @register
@@ -65,9 +57,7 @@ class ParallelAxes(Joint):
 
     type_name = "parallel_axes"
     free = ("tx", "ty", "tz", "rz")
-
-    def make_blocks(self):
-        return [self.dot1("z", "x"), self.dot1("z", "y")]
+    rows = ("dot1 z x", "dot1 z y")
 
 
 @register
@@ -76,6 +66,4 @@ class Perpendicular(Joint):
 
     type_name = "perpendicular"
     free = ("tx", "ty", "tz", "rz", "rz_i")
-
-    def make_blocks(self):
-        return [self.dot1("z", "z")]
+    rows = ("dot1 z z",)
