@@ -188,9 +188,19 @@ def random_q(rng, jt, unit):
 # ---------------------------------------------------------------------------------------
 # Φ_q and ζ against finite differences
 # ---------------------------------------------------------------------------------------
-@pytest.mark.parametrize("sides", SIDES, ids=["part-part", "part-ground", "ground-part"])
-@pytest.mark.parametrize(("type_name", "options"), CASES, ids=CASE_IDS)
-@pytest.mark.parametrize("unit", [True, False], ids=["unit", "nonunit"])
+def every_joint_side_and_norm(test):
+    """Parametrize ``test`` over every joint case, every arrangement of parts and ground,
+    and unit / non-unit Euler parameters (the finite-difference grid)."""
+    for mark in (
+        pytest.mark.parametrize("unit", [True, False], ids=["unit", "nonunit"]),
+        pytest.mark.parametrize(("type_name", "options"), CASES, ids=CASE_IDS),
+        pytest.mark.parametrize("sides", SIDES, ids=["part-part", "part-ground", "ground-part"]),
+    ):
+        test = mark(test)
+    return test
+
+
+@every_joint_side_and_norm
 def test_jacobian_matches_finite_differences(type_name, options, sides, unit):
     rng = np.random.default_rng(11)
     jt = make(type_name, options, rng, *sides)
@@ -206,9 +216,7 @@ def test_jacobian_matches_finite_differences(type_name, options, sides, unit):
         np.testing.assert_allclose(ana, num, rtol=1e-8, atol=1e-8)
 
 
-@pytest.mark.parametrize("sides", SIDES, ids=["part-part", "part-ground", "ground-part"])
-@pytest.mark.parametrize(("type_name", "options"), CASES, ids=CASE_IDS)
-@pytest.mark.parametrize("unit", [True, False], ids=["unit", "nonunit"])
+@every_joint_side_and_norm
 def test_zeta_matches_finite_differences(type_name, options, sides, unit):
     """ζ = −d/ds[Φ_q(q + s·q̇)·q̇] at s = 0, q̇ random (r and Λ entries)."""
     rng = np.random.default_rng(12)
@@ -361,10 +369,19 @@ def newton_euler_reaction(m, Jb, g, A, a, omega, omegadot, rc, P, f_act, n_act):
     return F, M
 
 
-def solve_lambda(Pq_full, b):
-    lam, *_ = np.linalg.lstsq(Pq_full.T, b, rcond=None)
-    res = np.linalg.norm(Pq_full.T @ lam - b) / np.linalg.norm(b)
-    return lam, res
+def assert_eq66_wrench_matches(jt, rI, LI, b, F, M):
+    """Solve λ of the dynamic rows of Eq. (66), Φ_qᵀλ = b, for one part (at rI, LI) joined
+    to the ground by ``jt`` (the joint's five rows and the Euler-parameter normalization
+    row, least squares, relative residual < 1e-12), and compare the joint's wrench from λ
+    with the Newton–Euler reaction (F, M about the I marker, world)."""
+    KI = Kin.of_part(rI[None], LI[None])
+    jI, _ = jt.jacobian(KI, Kin.of_ground(1))
+    Pq = np.vstack([jI[0], np.r_[np.zeros(3), 2 * LI]])
+    lam, *_ = np.linalg.lstsq(Pq.T, b, rcond=None)
+    assert np.linalg.norm(Pq.T @ lam - b) / np.linalg.norm(b) < 1e-12
+    Fj, Mj = jt.wrench(KI, Kin.of_ground(1), lam[None, :5])
+    np.testing.assert_allclose(Fj[0], F, rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(Mj[0], M, rtol=1e-10, atol=1e-10)
 
 
 def test_pendulum_reaction_matches_newton_euler():
@@ -389,14 +406,7 @@ def test_pendulum_reaction_matches_newton_euler():
     wb, wdb = A.T @ omega, A.T @ omegadot
     G = G_of(LI)
     b = np.r_[m * g - m * a, 2 * G.T @ (A.T @ (tau * u) - Jb @ wdb - np.cross(wb, Jb @ wb))]
-    KI = Kin.of_part(rI[None], LI[None])
-    jI, _ = jt.jacobian(KI, Kin.of_ground(1))
-    Pq = np.vstack([jI[0], np.r_[np.zeros(3), 2 * LI]])
-    lam, res = solve_lambda(Pq, b)
-    assert res < 1e-12
-    Fj, Mj = jt.wrench(KI, Kin.of_ground(1), lam[None, :5])
-    np.testing.assert_allclose(Fj[0], F, rtol=1e-10, atol=1e-10)
-    np.testing.assert_allclose(Mj[0], M, rtol=1e-10, atol=1e-10)
+    assert_eq66_wrench_matches(jt, rI, LI, b, F, M)
     assert abs(M @ u) < 1e-9 * np.linalg.norm(M)  # the joint moment is perpendicular
     assert np.linalg.norm(M) > 1.0
 
@@ -419,14 +429,7 @@ def test_slider_reaction_matches_newton_euler():
     from sixdof_id.quaternion import dAc_dL
 
     b = np.r_[m * g + f_act - m * a, dAc_dL(LI, jt.s_I).T @ f_act]
-    KI = Kin.of_part(rI[None], LI[None])
-    jI, _ = jt.jacobian(KI, Kin.of_ground(1))
-    Pq = np.vstack([jI[0], np.r_[np.zeros(3), 2 * LI]])
-    lam, res = solve_lambda(Pq, b)
-    assert res < 1e-12
-    Fj, Mj = jt.wrench(KI, Kin.of_ground(1), lam[None, :5])
-    np.testing.assert_allclose(Fj[0], F, rtol=1e-10, atol=1e-10)
-    np.testing.assert_allclose(Mj[0], M, rtol=1e-10, atol=1e-10)
+    assert_eq66_wrench_matches(jt, rI, LI, b, F, M)
     assert abs(F @ u) < 1e-9 * np.linalg.norm(F) and np.linalg.norm(M) > 0.1
 
 
