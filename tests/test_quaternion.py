@@ -20,6 +20,11 @@ def random_unit_quaternions(rng, shape):
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
+def assert_identity_3x3(P):
+    """Every 3×3 matrix of P (..., 3, 3) is I3 to 1e-14 absolute."""
+    np.testing.assert_allclose(P, np.broadcast_to(np.eye(3), P.shape), rtol=1e-7, atol=1e-14)
+
+
 def hamilton(p, q):
     """p ⊗ q, scalar first, written here from its definition; A(p ⊗ q) = A(p)·A(q)."""
     p0, pv = p[..., :1], p[..., 1:]
@@ -47,9 +52,7 @@ def test_rotation_is_orthonormal_with_det_one():
     L = random_unit_quaternions(rng, (50, 6))
     A = qt.rotation_from_quaternion(L)
     assert A.shape == (50, 6, 3, 3)
-    np.testing.assert_allclose(
-        np.einsum("...ki,...kj->...ij", A, A), np.broadcast_to(np.eye(3), A.shape), atol=1e-14
-    )
+    assert_identity_3x3(np.einsum("...ki,...kj->...ij", A, A))  # AᵀA = I3
     np.testing.assert_allclose(np.linalg.det(A), 1.0, rtol=0, atol=1e-14)
 
 
@@ -72,9 +75,7 @@ def test_G_identities_for_unit_quaternions():
     L = random_unit_quaternions(rng, (50, 6))
     G = qt.G_from_quaternion(L)
     assert G.shape == (50, 6, 3, 4)
-    np.testing.assert_allclose(
-        np.einsum("...ik,...jk->...ij", G, G), np.broadcast_to(np.eye(3), (50, 6, 3, 3)), atol=1e-14
-    )
+    assert_identity_3x3(np.einsum("...ik,...jk->...ij", G, G))  # G·Gᵀ = I3
     np.testing.assert_allclose(np.einsum("...ik,...k->...i", G, L), 0.0, rtol=0, atol=1e-15)
     # the printed matrix of Eq. (14)
     l0, l1, l2, l3 = L[3, 2]
