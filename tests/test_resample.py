@@ -71,6 +71,14 @@ def assert_quaternions_close(q, ref, atol):
     assert err.max() <= atol, err.max()
 
 
+def interpolate_at_random_times(samples, seed, n=25):
+    """select_times at n sorted times drawn uniformly (seeded) inside the sampled span;
+    returns (requested, selected)."""
+    rng = np.random.default_rng(seed)
+    requested = np.sort(rng.uniform(samples.time[0], samples.time[-1], size=n))
+    return requested, select_times(samples, requested)
+
+
 @pytest.fixture
 def traj():
     return make_trajectory()
@@ -90,9 +98,7 @@ def test_exact_times_take_the_samples(traj):
 
 def test_linear_channels_are_exact_for_linear_data(traj):
     samples, at = traj
-    rng = np.random.default_rng(1)
-    requested = np.sort(rng.uniform(samples.time[0], samples.time[-1], size=25))
-    got = select_times(samples, requested)
+    requested, got = interpolate_at_random_times(samples, seed=1)
     _, vectors = at(requested)
     np.testing.assert_array_equal(got.time, requested)
     assert got.interpolated.all()
@@ -103,9 +109,7 @@ def test_linear_channels_are_exact_for_linear_data(traj):
 def test_quaternions_follow_a_constant_rate_rotation(traj):
     """Slerp is exact on a constant-rate rotation; rounding only (stated tol 1e-14)."""
     samples, at = traj
-    rng = np.random.default_rng(2)
-    requested = np.sort(rng.uniform(samples.time[0], samples.time[-1], size=25))
-    got = select_times(samples, requested)
+    requested, got = interpolate_at_random_times(samples, seed=2)
     ref, _ = at(requested)
     np.testing.assert_allclose(np.linalg.norm(got.quaternion, axis=-1), 1.0, rtol=0, atol=1e-15)
     assert_quaternions_close(got.quaternion, ref, atol=1e-14)
