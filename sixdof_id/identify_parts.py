@@ -477,6 +477,16 @@ def find_result(table, group: str, el, kind: str, ref: dict | None, notes: list[
                         f"id {sid}; the config names it {name!r}"
                     )
                 return hits[0]
+    # found by name alone: say so where the file types the set otherwise than expected (the
+    # XRF entType of GFORCE, VFORCE, VTORQUE, BUSHING, … is not confirmed; docs/adams.md)
+    found = (table.entities or {}).get(by_name) if by_name is not None else None
+    ent_type = (found or {}).get("entType")
+    if ent_type and types and ent_type.lower() not in types:
+        expected = ", ".join(RESULT_ENTITY_TYPES.get(kind, ())) or "?"
+        notes.append(
+            f"{group[:-1]} {el.name}: result set {by_name!r} found by its name; the file "
+            f"types it {ent_type!r}, not one sixdof-id expects for a {kind} ({expected})"
+        )
     return by_name
 
 
