@@ -97,6 +97,21 @@ def make_case(name: str, robot: Robot, motion: sim.Motion, duration=DURATION, ra
     return Case(name, robot, motion, samples, kin, state_from_samples(samples))
 
 
+def write_multisine_csv(path, robot: Robot, seed, duration, rate, noise_rel=None, noise_seed=0):
+    """Simulate ``simulate.multisine_motion`` of all of ``robot``'s hinges (``seed``) for
+    ``duration`` s at ``rate`` Hz, add white noise σ = ``noise_rel`` × each channel's RMS
+    (``noise.add_noise``, ``noise_seed``) where ``noise_rel`` is given, and write it as a
+    wide CSV at ``path``; returns ``path``."""
+    motion = sim.multisine_motion(len(robot.joints), seed=seed)
+    samples = sim.generate(robot, motion, duration, rate)
+    if noise_rel is not None:
+        from sixdof_id.noise import add_noise
+
+        samples = add_noise(samples, rel=noise_rel, seed=noise_seed)
+    sim.write_wide_csv(samples, path)
+    return path
+
+
 @pytest.fixture(scope="session")
 def paper_robot() -> Robot:
     return load_robot(PAPER_CONFIG)

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import write_multisine_csv
 
 from sixdof_id import simulate
 from sixdof_id.cli import main
@@ -24,11 +25,8 @@ CONFIG = ROOT / "configs" / "paper_robot.yaml"
 
 @pytest.fixture(scope="module")
 def csv_path(tmp_path_factory):
-    robot = load_robot(CONFIG)
-    s = simulate.generate(robot, simulate.multisine_motion(6, seed=4), 0.3, 200.0)
     path = tmp_path_factory.mktemp("series") / "rec.csv"
-    simulate.write_wide_csv(s, path)
-    return path
+    return write_multisine_csv(path, load_robot(CONFIG), seed=4, duration=0.3, rate=200.0)
 
 
 @pytest.mark.parametrize("suffix", ["parquet", "csv"])

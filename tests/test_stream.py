@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import write_multisine_csv
 
-from sixdof_id import noise, simulate
 from sixdof_id.cli import main
 from sixdof_id.io.load import load_samples
 from sixdof_id.model import load_robot
@@ -27,10 +27,10 @@ CONFIG = ROOT / "configs" / "paper_robot.yaml"
 @pytest.fixture(scope="module")
 def noisy_csv(tmp_path_factory):
     robot = load_robot(CONFIG)
-    s = simulate.generate(robot, simulate.multisine_motion(6, seed=4), 1.0, 400.0)
-    s = noise.add_noise(s, rel=1e-3, seed=11)
     path = tmp_path_factory.mktemp("stream") / "noisy.csv"
-    simulate.write_wide_csv(s, path)
+    write_multisine_csv(
+        path, robot, seed=4, duration=1.0, rate=400.0, noise_rel=1e-3, noise_seed=11
+    )
     return robot, path
 
 
