@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import hinge
 
 from sixdof_id.io import DataError
 from sixdof_id.io.wide_csv import (
@@ -39,14 +40,8 @@ ROBOT_RAW = {
         {"name": "B2", "length": 0.5, "radius": 0.05, "density": 7801},
     ],
     "joints": [
-        {
-            "name": "O1",
-            "parent": "ground",
-            "child": "B1",
-            "axis": [0, 0, 1],
-            "child_axis": [1, 0, 0],
-        },
-        {"name": "O2", "parent": "B1", "child": "B2", "axis": [0, 1, 0], "child_axis": [0, 1, 0]},
+        hinge("O1", "ground", "B1", [0, 0, 1], [1, 0, 0]),
+        hinge("O2", "B1", "B2", [0, 1, 0], [0, 1, 0]),
     ],
 }
 
@@ -468,36 +463,36 @@ def test_tab_separated_file_is_named(tmp_path, robot, frame):
         read_wide_csv(path, robot)
 
 
-def test_missing_columns_all_listed_by_body(tmp_path, robot, frame):
-    f = frame.drop(columns=["B1.FY", "B1.WDZ", "B2.quaternion3", "B2.cm_ACCX"])
-    with pytest.raises(
-        DataError,
-        match=r"data\.csv: missing columns for B1: B1\.FY, B1\.WDZ; "
+MISSING = [
+    pytest.param(
+        lambda f: f.drop(columns=["B1.FY", "B1.WDZ", "B2.quaternion3", "B2.cm_ACCX"]),
+        r"data\.csv: missing columns for B1: B1\.FY, B1\.WDZ; "
         r"for B2: B2\.quaternion3, B2\.cm_ACCX$",
-    ):
-        read_wide_csv(write(tmp_path, f), robot)
-
-
-def test_missing_body_and_time(tmp_path, robot, frame):
-    f = frame.drop(columns=column_names("B2") + ["B1.TX"]).rename(columns={"time": "Time"})
-    with pytest.raises(
-        DataError,
-        match=r"data\.csv: missing time column 'time' \(did you mean 'Time'\? set data\.time\); "
+        id="columns-all-listed-by-body",
+    ),
+    pytest.param(
+        lambda f: f.drop(columns=column_names("B2") + ["B1.TX"]).rename(columns={"time": "Time"}),
+        r"data\.csv: missing time column 'time' \(did you mean 'Time'\? set data\.time\); "
         r"body 'B2' of the config has no columns in the data \(expected e\.g\. "
         r"'B2\.quaternion0'\); missing columns for B1: B1\.TX$",
-    ):
-        read_wide_csv(write(tmp_path, f), robot)
-
-
-def test_missing_bodies_hint_at_the_names_in_the_data(tmp_path, robot, frame):
-    f = frame.rename(columns=lambda c: c.replace("B1.", "Link1.").replace("B2.", "Link2."))
-    with pytest.raises(
-        DataError,
-        match=r"bodies 'B1', 'B2' of the config have no columns in the data \(expected e\.g\. "
+        id="body-and-time",
+    ),
+    pytest.param(
+        lambda f: f.rename(columns=lambda c: c.replace("B1.", "Link1.").replace("B2.", "Link2.")),
+        r"bodies 'B1', 'B2' of the config have no columns in the data \(expected e\.g\. "
         r"'B1\.quaternion0'\); the data has columns for bodies Link1, Link2 \(map names "
         r"with data\.columns\)$",
-    ):
-        read_wide_csv(write(tmp_path, f), robot)
+        id="bodies-hint-at-the-names-in-the-data",
+    ),
+]
+
+
+@pytest.mark.parametrize(("edit", "match"), MISSING)
+def test_missing_columns_bodies_and_time_in_one_sentence(tmp_path, robot, frame, edit, match):
+    """``edit`` drops or renames columns of the frame; the one error names all that is
+    missing, by body, with the hints of INTERFACES "Trajectory data"."""
+    with pytest.raises(DataError, match=match):
+        read_wide_csv(write(tmp_path, edit(frame)), robot)
 
 
 def test_duplicate_header_column(tmp_path, robot, frame):
