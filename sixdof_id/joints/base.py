@@ -371,6 +371,15 @@ def register(cls: type[Joint]) -> type[Joint]:
     return cls
 
 
+def declare(name: str, type_name: str, free, rows, doc: str, module: str) -> type[Joint]:
+    """A registered joint type that is all data: the class ``name`` (defined in ``module``)
+    whose constraint blocks are ``rows`` (:attr:`Joint.rows`) and whose free relative
+    motions are ``free`` (:attr:`Joint.free`)."""
+    attrs = {"__doc__": doc, "__module__": module, "__qualname__": name,
+             "type_name": type_name, "free": tuple(free), "rows": tuple(rows)}  # fmt: skip
+    return register(type(name, (Joint,), attrs))
+
+
 def joint_class(type_name: str) -> type[Joint]:
     """The class registered under ``type_name`` (case-insensitive)."""
     try:

@@ -16,7 +16,7 @@ Rows in terms of the blocks of ``joints.base`` (x, y, z: marker axes; I and J ma
 
 from __future__ import annotations
 
-from .base import Joint, Option, PaperAxis, register
+from .base import Joint, Option, PaperAxis, declare, register
 
 #: the rotation-constraint forms of the revolute joint (SPEC §4)
 REVOLUTE_FORMS = ("dot", "paper")
@@ -45,67 +45,27 @@ class Revolute(Joint):
         return [self.point(), *rot]
 
 
-@register
-class Translational(Joint):
-    """The marker axes stay parallel and the I origin stays on J's z axis: slide along z."""
-
-    type_name = "translational"
-    free = ("tz",)
-    rows = ("dot1 z x", "dot1 z y", "dot1 x y", "dot2 x", "dot2 y")
-
-
-@register
-class Cylindrical(Joint):
-    """z_I stays parallel to z_J and the I origin on J's z axis: slide along and turn
-    about z."""
-
-    type_name = "cylindrical"
-    free = ("tz", "rz")
-    rows = ("dot1 z x", "dot1 z y", "dot2 x", "dot2 y")
-
-
-@register
-class Spherical(Joint):
-    """The I and J origins coincide: any rotation."""
-
-    type_name = "spherical"
-    free = ("rx", "ry", "rz")
-    rows = ("point",)
-
-
-@register
-class Universal(Joint):
-    """The origins coincide and z_I stays perpendicular to z_J (the two cross-pin axes):
-    rotation about z_J and about z_I."""
-
-    type_name = "universal"
-    free = ("rz", "rz_i")
-    rows = ("point", "dot1 z z")
-
-
-@register
-class Hooke(Joint):
-    """Adams's HOOKE: the origins coincide and x_I stays perpendicular to y_J (the cross
-    pins; the marker z axes point along the two shafts): rotation about y_J and x_I."""
-
-    type_name = "hooke"
-    free = ("ry", "rx_i")
-    rows = ("point", "dot1 x y")
-
-
-@register
-class Planar(Joint):
-    """I's xy plane stays in J's xy plane: slide along x_J, y_J and turn about z."""
-
-    type_name = "planar"
-    free = ("tx", "ty", "rz")
-    rows = ("dot1 z x", "dot1 z y", "dot2 z")
-
-
-@register
-class Fixed(Joint):
-    """The I and J markers stay together: no relative motion."""
-
-    type_name = "fixed"
-    free = ()
-    rows = ("point", "dot1 z x", "dot1 z y", "dot1 x y")
+#: the other lower pairs and the fixed joint, as data: (class, type, free motions, rows, doc)
+_DECLARED = (
+    ("Translational", "translational", ("tz",),
+     ("dot1 z x", "dot1 z y", "dot1 x y", "dot2 x", "dot2 y"),
+     "The marker axes stay parallel and the I origin stays on J's z axis: slide along z."),
+    ("Cylindrical", "cylindrical", ("tz", "rz"), ("dot1 z x", "dot1 z y", "dot2 x", "dot2 y"),
+     "z_I stays parallel to z_J and the I origin on J's z axis: slide along and turn "
+     "about z."),
+    ("Spherical", "spherical", ("rx", "ry", "rz"), ("point",),
+     "The I and J origins coincide: any rotation."),
+    ("Universal", "universal", ("rz", "rz_i"), ("point", "dot1 z z"),
+     "The origins coincide and z_I stays perpendicular to z_J (the two cross-pin axes): "
+     "rotation about z_J and about z_I."),
+    ("Hooke", "hooke", ("ry", "rx_i"), ("point", "dot1 x y"),
+     "Adams's HOOKE: the origins coincide and x_I stays perpendicular to y_J (the cross "
+     "pins; the marker z axes point along the two shafts): rotation about y_J and x_I."),
+    ("Planar", "planar", ("tx", "ty", "rz"), ("dot1 z x", "dot1 z y", "dot2 z"),
+     "I's xy plane stays in J's xy plane: slide along x_J, y_J and turn about z."),
+    ("Fixed", "fixed", (), ("point", "dot1 z x", "dot1 z y", "dot1 x y"),
+     "The I and J markers stay together: no relative motion."),
+)  # fmt: skip
+Translational, Cylindrical, Spherical, Universal, Hooke, Planar, Fixed = (
+    declare(*spec, module=__name__) for spec in _DECLARED
+)

@@ -12,58 +12,23 @@
 
 from __future__ import annotations
 
-from .base import Joint, register
+from .base import declare
 
-
-@register
-class AtPoint(Joint):
-    """The I and J marker origins coincide (rotations free)."""
-
-    type_name = "atpoint"
-    free = ("rx", "ry", "rz")
-    rows = ("point",)
-
-
-@register
-class Inline(Joint):
-    """The I-marker origin stays on the J marker's z axis."""
-
-    type_name = "inline"
-    free = ("tz", "rx", "ry", "rz")
-    rows = ("dot2 x", "dot2 y")
-
-
-@register
-class Inplane(Joint):
-    """The I-marker origin stays in the J marker's xy plane."""
-
-    type_name = "inplane"
-    free = ("tx", "ty", "rx", "ry", "rz")
-    rows = ("dot2 z",)
-
-
-@register
-class Orientation(Joint):
-    """The I and J marker axes stay parallel (no relative rotation)."""
-
-    type_name = "orientation"
-    free = ("tx", "ty", "tz")
-    rows = ("dot1 z x", "dot1 z y", "dot1 x y")
-
-
-@register
-class ParallelAxes(Joint):
-    """z_I stays parallel to z_J."""
-
-    type_name = "parallel_axes"
-    free = ("tx", "ty", "tz", "rz")
-    rows = ("dot1 z x", "dot1 z y")
-
-
-@register
-class Perpendicular(Joint):
-    """z_I stays perpendicular to z_J."""
-
-    type_name = "perpendicular"
-    free = ("tx", "ty", "tz", "rz", "rz_i")
-    rows = ("dot1 z z",)
+#: the primitives, as data: (class, type, free motions, rows, doc)
+_DECLARED = (
+    ("AtPoint", "atpoint", ("rx", "ry", "rz"), ("point",),
+     "The I and J marker origins coincide (rotations free)."),
+    ("Inline", "inline", ("tz", "rx", "ry", "rz"), ("dot2 x", "dot2 y"),
+     "The I-marker origin stays on the J marker's z axis."),
+    ("Inplane", "inplane", ("tx", "ty", "rx", "ry", "rz"), ("dot2 z",),
+     "The I-marker origin stays in the J marker's xy plane."),
+    ("Orientation", "orientation", ("tx", "ty", "tz"), ("dot1 z x", "dot1 z y", "dot1 x y"),
+     "The I and J marker axes stay parallel (no relative rotation)."),
+    ("ParallelAxes", "parallel_axes", ("tx", "ty", "tz", "rz"), ("dot1 z x", "dot1 z y"),
+     "z_I stays parallel to z_J."),
+    ("Perpendicular", "perpendicular", ("tx", "ty", "tz", "rz", "rz_i"), ("dot1 z z",),
+     "z_I stays perpendicular to z_J."),
+)  # fmt: skip
+AtPoint, Inline, Inplane, Orientation, ParallelAxes, Perpendicular = (
+    declare(*spec, module=__name__) for spec in _DECLARED
+)
