@@ -24,6 +24,7 @@ import pandas as pd
 import pytest
 import yaml
 from click.testing import CliRunner
+from conftest import PAPER_CONFIG, PAPER_CSV
 from real_adams import SCARA_IP, SCARA_MASS, scara_dict
 
 from sixdof_id.cli import main
@@ -52,8 +53,6 @@ from sixdof_id.solve import run_solve
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "paper_robot_adams.yaml"
-PLAIN_CONFIG = ROOT / "configs" / "paper_robot.yaml"
-DATA = ROOT / "data" / "paper_motion.csv"
 ADAMS = ROOT.parent / "shared" / "adams"
 
 #: samples read back from mm/deg/N·mm text with 17 digits: relative to each group's scale
@@ -86,12 +85,12 @@ def variant(raw_config, edit, name="variant.yaml"):
 def files(robot, tmp_path_factory):
     """The reference data set as wide CSV, spreadsheet (.txt) and XRF (.xml)."""
     tmp = tmp_path_factory.mktemp("adams")
-    reference = load_samples(str(DATA), robot)
+    reference = load_samples(str(PAPER_CSV), robot)
     spreadsheet = tmp / "paper_run.txt"
     xrf = tmp / "paper_run.xml"
     write_spreadsheet(reference, robot, spreadsheet, shuffle_seed=7)
     write_xrf(reference, robot, xrf, shuffle_seed=11)
-    return {"wide_csv": DATA, "adams_spreadsheet": spreadsheet, "adams_xrf": xrf}
+    return {"wide_csv": PAPER_CSV, "adams_spreadsheet": spreadsheet, "adams_xrf": xrf}
 
 
 @pytest.fixture(scope="module")
@@ -290,14 +289,14 @@ def test_euler_parameters_instead_of_angles(robot, files, loaded):
 def test_default_mapping_round_trip(paper_case, tmp_path):
     """A robot without data.adams is written with the default names; the same names,
     put in its YAML, read it back (mm, deg, N·mm; offsets in the file's length unit)."""
-    plain = load_robot(PLAIN_CONFIG)
+    plain = load_robot(PAPER_CONFIG)
     offsets = {b: [10.0 * (k + 1), -5.0, 2.5] for k, b in enumerate(plain.body_names)}
     path = tmp_path / "default.res"
     write_xrf(paper_case.samples, plain, path, cm_offsets=offsets)
     mapping = default_mapping(plain, cm_offsets=offsets)
     assert mapping["bodies"]["B2"]["part"] == "PART_B2"
     assert mapping["hinges"]["O2"] == {"result": "JOINT_O2", "acts_on": "child"}
-    raw = yaml.safe_load(PLAIN_CONFIG.read_text())
+    raw = yaml.safe_load(PAPER_CONFIG.read_text())
     raw["data"]["adams"] = mapping
     got = load_samples(str(path), robot_from_dict(raw, source="default.yaml"))
     assert_same_samples(got, paper_case.samples)
@@ -327,11 +326,11 @@ def test_euler313_round_trip_and_singularities():
 # errors: the file, the YAML key, the missing name, what the file has
 # ---------------------------------------------------------------------------------------
 def test_missing_mapping_says_what_to_add(files):
-    plain = load_robot(PLAIN_CONFIG)
+    plain = load_robot(PAPER_CONFIG)
     with pytest.raises(DataError) as exc:
         load_samples(str(files["adams_xrf"]), plain)
     msg = str(exc.value)
-    assert str(PLAIN_CONFIG) in msg and "data.adams" in msg and "docs/adams.md" in msg
+    assert str(PAPER_CONFIG) in msg and "data.adams" in msg and "docs/adams.md" in msg
     assert "holds parts: PART_B1, PART_B2" in msg and "JOINT_O1" in msg, msg
 
 
@@ -425,7 +424,7 @@ def test_bad_mapping_is_a_config_error_with_its_key(raw_config, files, edit, key
 
 
 def test_cli_error_is_exit_2_without_traceback(files):
-    res = CliRunner().invoke(main, ["solve", str(PLAIN_CONFIG), str(files["adams_xrf"])])
+    res = CliRunner().invoke(main, ["solve", str(PAPER_CONFIG), str(files["adams_xrf"])])
     assert res.exit_code == 2
     assert "data.adams" in res.output and "Traceback" not in res.output
 

@@ -10,20 +10,16 @@ from __future__ import annotations
 import io
 import math
 import os
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import PAPER_CONFIG, PAPER_CSV
 from scipy.spatial.transform import Rotation
 
 from sixdof_id import simulate as sim
 from sixdof_id.model import load_robot, robot_from_dict
 from sixdof_id.samples import GROUPS
-
-ROOT = Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "configs" / "paper_robot.yaml"
-REFERENCE_CSV = ROOT / "data" / "paper_motion.csv"
 
 # central-difference steps, h ≈ eps^(1/3) for first and eps^(1/4) for second derivatives
 H1 = 1e-6  # s
@@ -35,7 +31,7 @@ RTOL2 = 1e-7
 
 @pytest.fixture(scope="module")
 def robot():
-    return load_robot(CONFIG)
+    return load_robot(PAPER_CONFIG)
 
 
 @pytest.fixture(scope="module")
@@ -400,7 +396,7 @@ def test_energy_rate_matches_finite_difference_of_energy(robot, multisine, t_che
 def _raw_paper():
     import yaml
 
-    return yaml.safe_load(CONFIG.read_text())
+    return yaml.safe_load(PAPER_CONFIG.read_text())
 
 
 def test_default_rest_pose_when_missing(robot):
@@ -508,10 +504,10 @@ def test_write_wide_csv_cleans_up_on_error(robot, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.skipif(not REFERENCE_CSV.exists(), reason="data/paper_motion.csv not generated")
+@pytest.mark.skipif(not PAPER_CSV.exists(), reason="data/paper_motion.csv not generated")
 def test_reference_csv_is_reproducible(robot, paper):
     """data/paper_motion.csv = write_wide_csv(paper_reference(robot)); regenerate and compare."""
-    back = pd.read_csv(REFERENCE_CSV)
+    back = pd.read_csv(PAPER_CSV)
     frame = sim.paper_reference(robot).to_frame()
     assert list(back.columns) == list(frame.columns)
     assert back.shape == (2001, frame.shape[1])
