@@ -191,8 +191,16 @@ class PointCoincidence:
         return lam, np.zeros_like(lam)
 
 
+class _OneRow:
+    """A block of one row, named ``label``."""
+
+    @property
+    def labels(self):
+        return (self.label,)
+
+
 @dataclass(frozen=True)
-class Dot1:
+class Dot1(_OneRow):
     """Φ = (A_I·a)·(A_J·b) (1 row): a fixed in I, b fixed in J stay perpendicular.
 
     λ stands for the moment λ·(b × a) on I (world, N·m)."""
@@ -200,10 +208,6 @@ class Dot1:
     a: np.ndarray
     b: np.ndarray
     label: str
-
-    @property
-    def labels(self):
-        return (self.label,)
 
     def phi(self, I: Kin, J: Kin):
         return _dot(I.vec(self.a), J.vec(self.b))[:, None]
@@ -231,7 +235,7 @@ class Dot1:
 
 
 @dataclass(frozen=True)
-class Dot2:
+class Dot2(_OneRow):
     """Φ = (A_J·b)·(p_J − p_I) (1 row, m): the I origin stays in J's plane normal to b.
 
     λ stands for the force λ·(A_J·b) on I at the I-marker origin (N)."""
@@ -240,10 +244,6 @@ class Dot2:
     s_I: np.ndarray
     s_J: np.ndarray
     label: str
-
-    @property
-    def labels(self):
-        return (self.label,)
 
     def phi(self, I: Kin, J: Kin):
         return _dot(J.vec(self.b), J.point(self.s_J) - I.point(self.s_I))[:, None]
