@@ -7,7 +7,9 @@ An XRF file names each result set after the element (``name=``/``entity=``) and 
 - ``Part``, ``Joint``, ``Primitive_Joint``, ``Single_Component_Force``: ``shared/adams``;
 - ``Motion`` (MOTION/1..3 with FX..TZ, newton / newton-meter, ``objectId`` = the MOTION
   id): ssernap/T_MSC_ADAMS ``Model1.res`` + ``Model1.adm`` (commit 0f2e42c) and
-  ``intento2.res`` (ba3e717), Adams C++ Solver runs of a SolidWorks model.
+  ``intento2.res`` (ba3e717), Adams C++ Solver runs of a SolidWorks model; its wrench
+  convention (I part, ground axes, about the I-marker origin) balances all ten parts of
+  that run to 9.2e-9 (docs/adams.md, "Model1").
 
 GFORCE, VFORCE, VTORQUE and BUSHING are typed here as ``RESULT_ENTITY_TYPES`` spells them
 (``General_Force``, ``Force_Vector``, ``Torque_Vector``, ``Bushing``), which no real file
