@@ -201,6 +201,11 @@ def test_scara_initial_conditions_only(scara):
 # --------------------------------------------------------------------------- XRF: RPR3
 
 
+#: the column kinds that are all zero in a static run: the rates and the loads
+RATE_KINDS = ("velocity", "acceleration", "angular_velocity", "angular_acceleration")
+LOAD_KINDS = ("force", "torque")
+
+
 @needs_fixtures
 def test_rpr3_static_run(rpr3):
     f = rpr3.frame
@@ -208,20 +213,7 @@ def test_rpr3_static_run(rpr3):
     assert len(f) == 25
     assert rpr3.time[0] == 0.04
     assert rpr3.time[-1] == 1.0
-    kinds = rpr3.column_kinds
-    still = [
-        c
-        for c in f.columns
-        if kinds[c]
-        in (
-            "velocity",
-            "acceleration",
-            "angular_velocity",
-            "angular_acceleration",
-            "force",
-            "torque",
-        )
-    ]
+    still = [c for c in f.columns if rpr3.column_kinds[c] in RATE_KINDS + LOAD_KINDS]
     assert len(still) == 288
     assert np.all(f[still].to_numpy() == 0.0)
     # Simple_Platform-1_XFORM PSI THETA PHI (ids 11 12 13) in the file:
@@ -533,34 +525,38 @@ def test_read_adams_dispatches_by_content():
     assert read_adams(fixture("RPR3.res")).format == "adams_xrf"
 
 
-def test_sniff_wide_csv_and_content_not_extension(tmp_path):
-    wide = tmp_path / "run.res"  # the extension says XRF; the content says wide CSV
-    wide.write_text("time,B1.quaternion0,B1.quaternion1\n0.0,1,0\n")
-    assert sniff_format(wide) == "wide_csv"
-    quat = tmp_path / "q.txt"
-    quat.write_text("t,B1.quaternion0,B1.FX\n0,1,0\n")
-    assert sniff_format(quat) == "wide_csv"
-    renamed = tmp_path / "r.csv"
-    renamed.write_text("secs,x\n0,1\n")
-    assert sniff_format(renamed, time_column="secs") == "wide_csv"
-    xrf = tmp_path / "data.csv"
-    xrf.write_text(TOY)
-    assert sniff_format(xrf) == "adams_xrf"
+@pytest.mark.parametrize(
+    ("name", "text", "options", "fmt"),
+    [
+        # the extension says XRF; the content says wide CSV
+        ("run.res", "time,B1.quaternion0,B1.quaternion1\n0.0,1,0\n", {}, "wide_csv"),
+        ("q.txt", "t,B1.quaternion0,B1.FX\n0,1,0\n", {}, "wide_csv"),
+        ("r.csv", "secs,x\n0,1\n", {"time_column": "secs"}, "wide_csv"),
+        ("data.csv", TOY, {}, "adams_xrf"),
+    ],
+    ids=["wide-csv-named-res", "quaternion-columns", "time-column-option", "xrf-named-csv"],
+)
+def test_sniff_wide_csv_and_content_not_extension(tmp_path, name, text, options, fmt):
+    path = tmp_path / name
+    path.write_text(text)
+    assert sniff_format(path, **options) == fmt
 
 
-def test_sniff_unknown_format(tmp_path):
-    odd = tmp_path / "notes.txt"
-    odd.write_text("hello world\nnothing here\n")
-    with pytest.raises(ValueError, match=r"notes\.txt: unknown trajectory-data format .*wide_csv"):
-        sniff_format(odd)
-    empty = tmp_path / "empty.csv"
-    empty.write_text("")
-    with pytest.raises(DataError, match=r"empty\.csv: the file is empty"):
-        sniff_format(empty)
-    xml = tmp_path / "other.xml"
-    xml.write_text('<?xml version="1.0"?><svg></svg>')
-    with pytest.raises(DataError, match=r"not Adams XRF"):
-        sniff_format(xml)
+@pytest.mark.parametrize(
+    ("name", "text", "error", "match"),
+    [
+        ("notes.txt", "hello world\nnothing here\n", ValueError,
+         r"notes\.txt: unknown trajectory-data format .*wide_csv"),
+        ("empty.csv", "", DataError, r"empty\.csv: the file is empty"),
+        ("other.xml", '<?xml version="1.0"?><svg></svg>', DataError, r"not Adams XRF"),
+    ],
+    ids=["unknown", "empty", "xml-not-xrf"],
+)  # fmt: skip
+def test_sniff_unknown_format(tmp_path, name, text, error, match):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(error, match=match):
+        sniff_format(path)
 
 
 def test_component_kinds():
