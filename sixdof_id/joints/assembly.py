@@ -346,6 +346,21 @@ def _project_out_quaternions(R: np.ndarray, L: np.ndarray) -> np.ndarray:
     return R
 
 
+def _kept_joint_rows(Phi_q, L, n_joint_rows, row_scale, col_scale, tol, chunk):
+    """(R, keep): the joint rows made dimensionless, R·(I − P) with the row and column
+    scales (n, mj, 7·np), and keep (n, mj), the rows not in the span of the kept rows
+    before them (model order), in blocks of ``chunk`` samples."""
+    R = _project_out_quaternions(Phi_q[:, :n_joint_rows], L)
+    if row_scale is not None:
+        R = R * np.asarray(row_scale)[None, :n_joint_rows, None]
+    if col_scale is not None:
+        R = R * np.asarray(col_scale)[None, None, :]
+    keep = np.zeros(R.shape[:2], dtype=bool)
+    for a in range(0, R.shape[0], chunk):
+        keep[a : a + chunk] = _ordered_independent(R[a : a + chunk], tol)
+    return R, keep
+
+
 def rank_diagnosis(
     Phi_q: np.ndarray,
     row_names: list[str],
@@ -367,14 +382,7 @@ def rank_diagnosis(
     n, m, k = Phi_q.shape
     n_parts = L.shape[1] if n_parts is None else n_parts
     mj = n_joint_rows
-    R = _project_out_quaternions(Phi_q[:, :mj], L)
-    if row_scale is not None:
-        R = R * np.asarray(row_scale)[None, :mj, None]
-    if col_scale is not None:
-        R = R * np.asarray(col_scale)[None, None, :]
-    keep = np.zeros((n, mj), dtype=bool)
-    for a in range(0, n, chunk):
-        keep[a : a + chunk] = _ordered_independent(R[a : a + chunk], tol)
+    R, keep = _kept_joint_rows(Phi_q, L, mj, row_scale, col_scale, tol, chunk)
     rank_R = keep.sum(axis=1)
     if mj:
         s = np.linalg.svd(R, compute_uv=False)
@@ -432,15 +440,10 @@ def independent_rows(
     order); the normalization rows are always kept.  Φ_q restricted to the kept rows has
     full row rank at every sample."""
     Phi_q = np.asarray(Phi_q, dtype=float)
-    n, m, _ = Phi_q.shape
-    R = _project_out_quaternions(Phi_q[:, :n_joint_rows], L)
-    if row_scale is not None:
-        R = R * np.asarray(row_scale)[None, :n_joint_rows, None]
-    if col_scale is not None:
-        R = R * np.asarray(col_scale)[None, None, :]
-    keep = np.ones((n, m), dtype=bool)
-    for a in range(0, n, chunk):
-        keep[a : a + chunk, :n_joint_rows] = _ordered_independent(R[a : a + chunk], tol)
+    keep = np.ones(Phi_q.shape[:2], dtype=bool)
+    keep[:, :n_joint_rows] = _kept_joint_rows(
+        Phi_q, L, n_joint_rows, row_scale, col_scale, tol, chunk
+    )[1]
     return keep
 
 
