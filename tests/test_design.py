@@ -127,6 +127,19 @@ def test_multisine_starts_at_rest(limits3):
 # ---------------------------------------------------------------------------------------
 # gradients
 # ---------------------------------------------------------------------------------------
+def central_differences(fun, x):
+    """∂fun/∂x of a function of a flat vector x by central differences, step
+    h_k = H1·max(1, |x_k|); shape fun(x).shape + (x.size,)."""
+    columns = []
+    for k in range(x.size):
+        h = H1 * max(1.0, abs(x[k]))
+        xp, xm = x.copy(), x.copy()
+        xp[k] += h
+        xm[k] -= h
+        columns.append((fun(xp) - fun(xm)) / (2 * h))
+    return np.stack(columns, axis=-1)
+
+
 def _grid(L, n=20):
     t = np.arange(n) * (DURATION / n)
     return D._Grid(t, D.fourier_basis(t, 2 * math.pi / DURATION, L))
@@ -140,15 +153,10 @@ def test_objective_gradient_matches_central_differences(which, criterion, torque
     grid = _grid(L)
     x = random_trajectory(seed=2, nj=nj, L=L, period=DURATION).vector() * 0.5
     f, g = D._objective_and_gradient(model, criterion, x, nj, L, grid)
-    fd = np.empty_like(x)
-    for k in range(x.size):
-        h = H1 * max(1.0, abs(x[k]))
-        xp, xm = x.copy(), x.copy()
-        xp[k] += h
-        xm[k] -= h
-        fp = D._objective_and_gradient(model, criterion, xp, nj, L, grid)[0]
-        fm = D._objective_and_gradient(model, criterion, xm, nj, L, grid)[0]
-        fd[k] = (fp - fm) / (2 * h)
+    fd = central_differences(
+        lambda y: D._objective_and_gradient(model, criterion, y, nj, L, grid)[0], x
+    )
+    assert fd.shape == x.shape
     assert np.isfinite(f)
     np.testing.assert_allclose(g, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
 
@@ -158,16 +166,8 @@ def test_torque_jacobian_matches_central_differences(torque3, robot3):
     grid = _grid(L, n=8)
     x = random_trajectory(seed=4, nj=nj, L=L, period=DURATION).vector() * 0.5
     tau, J = D._torque_and_jacobian(torque3, x, nj, L, grid)
-    fd = np.empty_like(J)
-    for k in range(x.size):
-        h = H1 * max(1.0, abs(x[k]))
-        xp, xm = x.copy(), x.copy()
-        xp[k] += h
-        xm[k] -= h
-        fd[:, :, k] = (
-            D._torque_and_jacobian(torque3, xp, nj, L, grid)[0]
-            - D._torque_and_jacobian(torque3, xm, nj, L, grid)[0]
-        ) / (2 * h)
+    fd = central_differences(lambda y: D._torque_and_jacobian(torque3, y, nj, L, grid)[0], x)
+    assert fd.shape == J.shape
     np.testing.assert_allclose(J, fd, rtol=1e-6, atol=1e-7 * np.abs(fd).max())
     states = D._states(x, nj, L, grid)
     np.testing.assert_allclose(tau, inverse_dynamics(tree_from_robot(robot3), *states))
