@@ -213,17 +213,10 @@ def applied_wrenches(mech, state: MechanismState, elements, loads) -> np.ndarray
         F, T = w[:, :3], w[:, 3:]
         mi = mech.marker(el.i_marker)
         ip = mech.part_index(mi.part) if mi.part != GROUND else -1
-        jp = -1
-        if el.j_marker and not getattr(el, "options", {}).get("action_only"):
-            mj = mech.marker(el.j_marker)
-            jp = mech.part_index(mj.part) if mj.part != GROUND else -1
-        if ip == jp:
-            continue
         s = np.asarray(mi.position, float)
         p = s[None] if ip < 0 else state.r[:, ip] + np.einsum("nij,j->ni", state.A[:, ip], s)
-        for k, sign in ((ip, 1.0), (jp, -1.0)):
-            if k < 0:
-                continue
+        for part, sign in mech.acted_parts(el):
+            k = mech.part_index(part)
             arm = p - state.r[:, k]
             out[:, k, :3] += sign * F
             out[:, k, 3:] += sign * (T + np.cross(arm, F))

@@ -585,15 +585,7 @@ def part_data_from_adams(
             w = cols(label, WRENCH_COMPONENTS, f"{kind} {el.name}")
             F, T = w[:, 0:3], w[:, 3:6]
             r = marker_world(el.i_marker)
-            ip = mech.marker(el.i_marker).part
-            jp = mech.marker(el.j_marker).part if el.j_marker else None
-            if getattr(el, "options", {}).get("action_only"):
-                jp = None
-            if ip == jp:
-                continue
-            for part, sign in ((ip, 1.0), (jp, -1.0)):
-                if part is None or part == GROUND:
-                    continue
+            for part, sign in mech.acted_parts(el):
                 arm = r - pose[part]["o"]
                 n_e = T + np.cross(arm, F)
                 force[part] += sign * F

@@ -191,19 +191,26 @@ class Mechanism:
     def elements_on(self, part: str) -> list[tuple[JointSpec | ForceElement, int]]:
         """Every joint and force element acting on ``part``, with the sign of its reported
         wrench on that part (+1 on the I part, −1 on the J part)."""
-        out = []
-        for el in (*self.joints, *self.forces):
-            ip = self.marker(el.i_marker).part
-            jp = self.marker(el.j_marker).part if el.j_marker else None
-            if getattr(el, "options", {}).get("action_only"):
-                jp = None  # an action-only force: no reaction on the J part
-            if ip == jp:
-                continue
-            if ip == part:
-                out.append((el, +1))
-            elif jp == part:
-                out.append((el, -1))
-        return out
+        return [
+            (el, int(sign))
+            for el in (*self.joints, *self.forces)
+            for p, sign in self.acted_parts(el)
+            if p == part
+        ]
+
+    def acted_parts(self, el: JointSpec | ForceElement) -> tuple[tuple[str, float], ...]:
+        """The parts that the reported wrench of ``el`` (FX..TZ, ground axes, about the
+        I-marker origin) acts on, with its sign: (I part, +1) and (J part, −1), the same
+        point for both (the Adams results convention, ``../shared/adams/README.md``).  The
+        ground is left out; an ``action_only`` force gives no reaction on its J part; an
+        element within one part acts on none."""
+        ip = self.marker(el.i_marker).part
+        jp = self.marker(el.j_marker).part if el.j_marker else None
+        if getattr(el, "options", {}).get("action_only"):
+            jp = None
+        if ip == jp:
+            return ()
+        return tuple((p, s) for p, s in ((ip, 1.0), (jp, -1.0)) if p not in (None, GROUND))
 
 
 # ---------------------------------------------------------------------------------------
