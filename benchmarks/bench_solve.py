@@ -74,23 +74,24 @@ def best_time(fn, repeat: int, warmup: bool = True) -> float:
     return best
 
 
+def set_env(values: dict) -> None:
+    """Set the environment variables of ``values`` (None: unset)."""
+    for k, v in values.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
 @contextlib.contextmanager
 def env(**values):
-    """Set environment variables (None: unset) for the block."""
+    """Set environment variables (None: unset) for the block; restore them after."""
     saved = {k: os.environ.get(k) for k in values}
     try:
-        for k, v in values.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+        set_env(values)
         yield
     finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+        set_env(saved)
 
 
 def machine() -> str:
