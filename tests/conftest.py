@@ -27,6 +27,20 @@ EPS = np.finfo(float).eps
 H1 = EPS ** (1.0 / 3.0)  # first derivatives: truncation h² vs rounding eps/h
 H2 = EPS ** (1.0 / 4.0)  # second derivatives: truncation h² vs rounding eps/h²
 
+#: the keys of a JSON ``parameters`` record, in order (INTERFACES "JSON output"), written
+#: here from the contract, not taken from the code under test
+RECORD_KEYS = [
+    "body",
+    "parameter",
+    "estimate",
+    "true",
+    "abs_error",
+    "rel_error",
+    "std",
+    "identifiable",
+    "reason",
+]
+
 #: small generated data sets: 0.5 s at 200 Hz (101 samples)
 DURATION = 0.5
 RATE = 200.0

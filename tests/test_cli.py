@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from conftest import RECORD_KEYS
 
 from sixdof_id.cli import main
 
@@ -88,17 +89,7 @@ def test_json_contract_keys():
         "constraint_wrenches",
         "diagnostics",
     ]
-    assert list(out["parameters"][0]) == [
-        "body",
-        "parameter",
-        "estimate",
-        "true",
-        "abs_error",
-        "rel_error",
-        "std",
-        "identifiable",
-        "reason",
-    ]
+    assert list(out["parameters"][0]) == RECORD_KEYS
     assert list(out["multipliers"][0]) == ["time", "body", "index", "value"]
     assert list(out["constraint_wrenches"][0]) == [
         "time",

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from conftest import PAPER_CONFIG, PAPER_CSV, make_case
+from conftest import PAPER_CONFIG, PAPER_CSV, RECORD_KEYS, make_case
 
 from sixdof_id import regression
 from sixdof_id import simulate as sim
@@ -32,17 +32,6 @@ from sixdof_id.samples import GROUPS, Samples
 from sixdof_id.solve import solve
 from sixdof_id.state import state_from_samples
 
-RECORD_KEYS = [
-    "body",
-    "parameter",
-    "estimate",
-    "true",
-    "abs_error",
-    "rel_error",
-    "std",
-    "identifiable",
-    "reason",
-]
 TOP_KEYS = {"sample_times", "parameters", "multipliers", "constraint_wrenches", "diagnostics"}
 
 
