@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import H1, H2
+from four_bar import D_X, LA, LB, LC, four_bar_points
 
 from sixdof_id import joints as jn
 from sixdof_id.mechanism import GROUND, JointSpec, Marker, Mechanism, Part
@@ -24,9 +25,6 @@ needs_adams = pytest.mark.skipif(
     not (ADAMS / "RPR3.adm").is_file(),
     reason=f"the real Adams datasets are not at {ADAMS} (shared/adams beside the project)",
 )
-
-#: four-bar: ground pivots A = 0 and D = (D_X, 0, 0); crank a, coupler b, rocker c (m)
-LA, LB, LC, D_X = 0.12, 0.35, 0.28, 0.30
 
 
 def rotz(phi):
@@ -39,17 +37,7 @@ def rotz(phi):
 def four_bar_pose(theta):
     """Part frames (at each link's midpoint, x along the link) for crank angles theta (n,):
     positions (n, 3, 3) m and planar angles (n, 3) rad of crank, coupler, rocker."""
-    theta = np.asarray(theta, float)
-    A = np.zeros(theta.shape + (2,))
-    D = np.broadcast_to([D_X, 0.0], A.shape)
-    B = np.stack([LA * np.cos(theta), LA * np.sin(theta)], -1)
-    # C: the upper intersection of the circles (B, LB) and (D, LC)
-    e = D - B
-    dist = np.linalg.norm(e, axis=-1, keepdims=True)
-    along = (LB**2 - LC**2 + dist**2) / (2 * dist)
-    h = np.sqrt(LB**2 - along**2)
-    u = e / dist
-    C = B + along * u + h * np.stack([-u[..., 1], u[..., 0]], -1)
+    A, B, C, D = four_bar_points(theta)
     pts = [(A, B), (B, C), (D, C)]
     ang = np.stack([np.arctan2(*(q - p)[..., ::-1].T) for p, q in pts], -1)
     mid = np.stack([(p + q) / 2 for p, q in pts], 1)

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import H1, make_case
+from four_bar import D_X, LA, LB, LC, four_bar_points
 
 from sixdof_id import forward as fw
 from sixdof_id import simulate as sim
@@ -210,8 +211,7 @@ def test_psi_and_velocity_terms_satisfy_lagrange_for_a_free_part():
 # ---------------------------------------------------------------------------------------
 # 2. the four-bar: an independent generator in the crank angle θ
 # ---------------------------------------------------------------------------------------
-#: ground pivots A = 0, D = (D_X, 0); crank a = AB, coupler b = BC, rocker c = DC (m)
-LA, LB, LC, D_X = 0.12, 0.35, 0.28, 0.30
+#: the four-bar of tests/four_bar.py (its dimensions and loop closure)
 
 
 #: per link: mass (kg), centroid in the link frame (origin at the link's first pivot, x
@@ -260,14 +260,7 @@ def four_bar_generator(theta, thetad, tau):
     ``T`` (n, 4, 2) (world x, y), the 9th equation's residual ``ne_residual`` (n,).
     """
     th = np.asarray(theta, float)
-    Ap, Dp = np.zeros(th.shape + (2,)), np.broadcast_to([D_X, 0.0], th.shape + (2,))
-    B = LA * _u(th)
-    e = Dp - B
-    dist = np.linalg.norm(e, axis=-1, keepdims=True)
-    along = (LB**2 - LC**2 + dist**2) / (2 * dist)
-    h = np.sqrt(LB**2 - along**2)
-    n_ = e / dist
-    C = B + along * n_ + h * np.stack([-n_[..., 1], n_[..., 0]], -1)
+    Ap, B, C, Dp = four_bar_points(th)
     phi = np.arctan2(*(C - B)[..., ::-1].T)
     psi = np.arctan2(*(C - Dp)[..., ::-1].T)
     # first derivatives: b·φ′·u⊥(φ) − c·ψ′·u⊥(ψ) = −a·u⊥(θ)
