@@ -70,6 +70,91 @@ def test_wrench_balance_equals_the_reference_sums(branch_case):
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9 * np.abs(want).max())
 
 
+def test_rotation_partials_equal_central_differences():
+    """∂(A(Λ)·C)/∂Λ of ``body.rotation_partials`` against central differences of A(Λ)·C
+    (h = ε^(1/3)·max(1, |λ|)), also off the unit sphere (A of Eq. 24 is a polynomial)."""
+    L = 1.3 * unit_quaternions(20, seed=4)
+    C = (0.3, -1.2, 0.7)
+    got = np.stack(body.rotation_partials(*L.T, C), axis=-1).reshape(-1, 3, 4)
+    want = np.empty_like(got)
+    for m in range(4):
+        h = np.finfo(float).eps ** (1 / 3) * np.maximum(1.0, np.abs(L[:, m]))
+        d = np.zeros_like(L)
+        d[:, m] = h
+        Ap = np.stack(body.rotation(*(L + d).T), axis=-1).reshape(-1, 3, 3)
+        Am = np.stack(body.rotation(*(L - d).T), axis=-1).reshape(-1, 3, 3)
+        want[:, :, m] = (Ap - Am) @ np.array(C) / (2 * h[:, None])
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+
+
+def test_quaternion_acceleration_is_the_second_derivative():
+    """Λ̈ = ½Gᵀω̇(i) − ¼|ω|²Λ of ``body.quaternion_acceleration`` keeps |Λ| = 1 to second
+    order: Λ·Λ̈ + |Λ̇|² = 0 with Λ̇ = ½Gᵀω(i) (SPEC §2)."""
+    L = unit_quaternions(30, seed=5)
+    w, d = np.random.default_rng(6).standard_normal((2, 30, 3))
+    ww = np.sum(w * w, axis=1)
+    Ldd = np.stack(body.quaternion_acceleration(*L.T, ww, *d.T), axis=-1)
+    Ld = 0.5 * np.stack(body.gt_times(*L.T, *w.T), axis=-1)
+    np.testing.assert_allclose(np.sum(L * Ldd, 1) + np.sum(Ld * Ld, 1), 0, atol=1e-14)
+    Gt_d = np.stack(body.gt_times(*L.T, *d.T), axis=-1)
+    np.testing.assert_allclose(Ldd, 0.5 * Gt_d - 0.25 * ww[:, None] * L, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("form", ["dot", "paper"])
+def test_data_rows_equal_the_dense_rows(branch_case, form):
+    """``data_rows`` (the fast path's data residual) equals Φ_q·q̈ − ζ of the dense Φ_q and ζ
+    of ``constraints`` row by row, its term scale |Φ_q|·|q̈| + |ζ|, ‖Φ_q‖_F and ‖ζ‖, on
+    inconsistent data; the term scale does not change the rows, and the dot form's data
+    check equals the λ sweep's (``dot_form``)."""
+    from sixdof_id.constraints import constraint_jacobian, zeta
+
+    robot, s, st = branch_case.robot, branch_case.samples, branch_case.state
+    acc = s.acc.copy()
+    acc[:, 1] += 0.02  # a data residual far from round-off
+    P = constraint_jacobian(robot, st.L, form, st.A)
+    z = zeta(robot, st.L, st.Ldot, form, st.A)
+    q = st.qddot().copy()
+    q[:, 7:10] = acc[:, 1]
+    R = np.einsum("nij,nj->ni", P, q) - z
+    S = np.einsum("nij,nj->ni", np.abs(P), np.abs(q)) + np.abs(z)
+    geo = knp.geometry(robot, robot.masses(), robot.inertias())
+    args = (geo, s.quaternion, s.omega, s.omegadot, acc)
+    o = knp.data_rows(*args, paper=form == "paper", term_scale=True, chunk=13)
+    np.testing.assert_allclose(o["rows"], R, rtol=0, atol=1e-13 * S.max())
+    np.testing.assert_allclose(o["scale"], S, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(o["fro"], np.linalg.norm(P, axis=(1, 2)), rtol=1e-13)
+    np.testing.assert_allclose(o["zeta"], np.linalg.norm(z, axis=1), rtol=1e-13)
+    np.testing.assert_allclose(o["dres"], np.linalg.norm(R, axis=1), rtol=1e-12)
+    off = knp.data_rows(*args, paper=form == "paper")
+    assert off["scale"] is None
+    for key in ("rows", "fro", "zeta", "dres", "drel"):
+        np.testing.assert_array_equal(off[key], o[key])
+    if form == "dot":
+        d = knp.dot_form(*args, s.moment, rank_rtol=1e-10, gnorm=9.80665)
+        np.testing.assert_allclose(d["dres"], o["dres"], rtol=1e-14)
+        np.testing.assert_allclose(d["drel"], o["drel"], rtol=1e-14)
+
+
+@pytest.mark.parametrize("form", ["dot", "paper"])
+def test_data_rows_backends_agree(branch_case, form):
+    pytest.importorskip("numba")
+    from sixdof_id.kernels import compiled
+
+    robot, s = branch_case.robot, branch_case.samples
+    acc = s.acc.copy()
+    acc[:, 1] += 0.02
+    geo = knp.geometry(robot, robot.masses(), robot.inertias())
+    args = (geo, s.quaternion, s.omega, s.omegadot, acc)
+    a = knp.data_rows(*args, paper=form == "paper", term_scale=True, chunk=16)
+    b = compiled.data_rows(*args, paper=form == "paper", term_scale=True)
+    # the rows are differences of terms up to |scale|: their round-off is relative to it
+    big = {"rows": b["scale"].max(), "dres": b["scale"].max(), "drel": 1.0}
+    for key in ("rows", "scale", "fro", "zeta", "dres", "drel"):
+        atol = 1e-13 * big.get(key, np.abs(b[key]).max())
+        np.testing.assert_allclose(a[key], b[key], rtol=0, atol=atol, err_msg=key)
+    assert compiled.data_rows(*args, paper=form == "paper")["scale"] is None
+
+
 def test_folding_only_touches_float_constants():
     a = np.arange(3.0)
     assert ops.mul(0.0, a) == 0.0 and ops.mul(a, 1.0) is a and ops.add(0.0, a) is a
@@ -91,7 +176,7 @@ def test_backends_implement_the_interface():
     pytest.importorskip("numba")
     from sixdof_id.kernels import compiled
 
-    for name in ("geometry", "regressors", "dot_form"):
+    for name in ("geometry", "regressors", "dot_form", "data_rows"):
         proto = inspect.signature(getattr(interface.Backend, name))
         want = [p for p in proto.parameters if p != "self"]
         for backend in (knp, compiled):

@@ -655,6 +655,21 @@ def _principal_axis(w: np.ndarray) -> np.ndarray | None:
     return ax * np.sign(ax[np.argmax(np.abs(ax))])
 
 
+def _swap_diagnosis(values: np.ndarray, holds, names, what: str, fail_names: str) -> str | None:
+    """The diagnosis "two bodies' ``what`` (force, moment) columns look swapped" for the
+    first pair of bodies whose columns of ``values`` (n, nb, …), swapped, make
+    ``holds(values')`` true; None if no swap does."""
+    for a, b in itertools.combinations(range(values.shape[1]), 2):
+        v = values.copy()
+        v[:, [a, b]] = v[:, [b, a]]
+        if holds(v):
+            return (
+                f"{names[a]} and {names[b]} {what} columns look swapped: the {what} balance "
+                f"of {fail_names} fails, and holds with the two swapped"
+            )
+    return None
+
+
 def _diagnose_force(chk, robot, samples, x, force, m, failing, bad_kin, acc_unit, lim) -> None:
     names = robot.body_names
     nb = len(names)
@@ -685,15 +700,10 @@ def _diagnose_force(chk, robot, samples, x, force, m, failing, bad_kin, acc_unit
         )
         return
     # two bodies' force columns swapped
-    for a, b in itertools.combinations(range(nb), 2):
-        F = force.copy()
-        F[:, [a, b]] = F[:, [b, a]]
-        if all_ok(F):
-            chk.diagnoses.append(
-                f"{names[a]} and {names[b]} force columns look swapped: the force balance of "
-                f"{fail_names} fails, and holds with the two swapped"
-            )
-            return
+    swap = _swap_diagnosis(force, all_ok, names, "force", fail_names)
+    if swap is not None:
+        chk.diagnoses.append(swap)
+        return
     # one body's columns permuted, or in body components
     for b in range(nb):
         for perm, signs in _SIGNED_PERMS:

@@ -8,7 +8,6 @@ import math
 
 import numpy as np
 
-from ..constraints import hinge_jacobians, zeta
 from ..identify import body_wrench_sums
 from ..io.resample import make_sign_continuous
 from ..quaternion import (
@@ -110,13 +109,8 @@ def _omega_from_quaternion(
     for sl in _blocks(len(t), d1.shape[1]):  # G (n, nb, 4, 3) only a block at a time
         w_b = 2.0 * np.einsum("nbij,nbj->nbi", G_from_quaternion(Lc[sl]), d1[sl])
         w[sl] = world_from_body(A[sl], w_b)
-    if h is None:
-        h = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    sigma = _noise_sigma(Lc) if sigma is None else sigma
-    floor = 4.0 * _window_max(_norm(d2 - d1), 2 * step) + NOISE_SIGMAS * math.sqrt(6.0) * sigma[
-        None, :
-    ] / (step * h)
-    floor = floor + _sampling_term(w, t, step, h)
+    # |ω_q error| ≤ |2G·(Λ̇ error)| = 2·|Λ̇ error| (G has orthonormal rows for unit Λ)
+    floor = _difference_floor(Lc, d1, d2, t, step, w, 2.0, sigma, h)
     w[~np.isfinite(floor)] = np.nan
     return w, floor, A
 
@@ -133,18 +127,27 @@ def _sampling_term(rate: np.ndarray, t: np.ndarray, step: int, h: float) -> np.n
     return SAMPLING_OFFSET * h * _window_max(dd, 2 * step)
 
 
+def _difference_floor(x, d1, d2, t, step, rate, gain, sigma, h):
+    """The error bound (n, nb) of ``gain``·D_h x, a rate from the central differences
+    d1 = D_h x, d2 = D_2h x of x (n, nb, k) (see :data:`TOLERANCES`):
+    gain·(2·max|D_2h x − D_h x| over ±2·step samples + NOISE_SIGMAS·√1.5·σ_x/(step·h)) plus
+    the sampling term of ``rate`` (n, nb, 3, :func:`_sampling_term`).  ``sigma`` (nb,) and
+    ``h`` as in :func:`_omega_from_quaternion` (None: from x and t)."""
+    if h is None:
+        h = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    sigma = _noise_sigma(x) if sigma is None else sigma
+    fd = 2.0 * _window_max(_norm(d2 - d1), 2 * step) + NOISE_SIGMAS * math.sqrt(1.5) * sigma[
+        None, :
+    ] / (step * h)
+    return gain * fd + _sampling_term(rate, t, step, h)
+
+
 def _rate_floor(x: np.ndarray, t: np.ndarray, step: int = 1, *, sigma=None, h: float | None = None):
     """D_h x (n, nb, 3) and its error bound (n, nb) (see :data:`TOLERANCES`); ``sigma`` and
     ``h`` as in :func:`_omega_from_quaternion`."""
     d1 = _central(x, t, step)
     d2 = _central(x, t, 2 * step)
-    if h is None:
-        h = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    sigma = _noise_sigma(x) if sigma is None else sigma
-    floor = 2.0 * _window_max(_norm(d2 - d1), 2 * step) + NOISE_SIGMAS * math.sqrt(1.5) * sigma[
-        None, :
-    ] / (step * h)
-    floor = floor + _sampling_term(d1, t, step, h)
+    floor = _difference_floor(x, d1, d2, t, step, d1, 1.0, sigma, h)
     d1 = np.where(np.isfinite(floor)[..., None], d1, np.nan)
     return d1, floor
 
@@ -174,64 +177,35 @@ def _col_names(body: str, group: str) -> list[str]:
     return [f"{body}.{s}" for s in GROUPS[group]]
 
 
-#: floats of the per-hinge Jacobian blocks held at once by :func:`_hinge_rows` (~8 MB)
+#: floats of the per-hinge work held at once by :func:`_hinge_rows` (~8 MB)
 HINGE_ROWS_BLOCK = 1 << 20
 
 
 def _hinge_rows(robot, state, form, chunk_rows: int | None = None):
     """Per-row residual r = Φ_q·q̈ − ζ (n, 6nh), the sum-of-terms scale |Φ_q|·|q̈| + |ζ|
-    (n, 6nh), ‖Φ_q‖ (Frobenius, (n,)) and ‖ζ‖ (n,), from the per-hinge blocks of Φ_q
-    (:func:`~sixdof_id.constraints.hinge_jacobians`): hinge j's rows touch only its two
-    bodies' coordinates, so the dense (n, 6nh, 7nb) Φ_q is never built.  Evaluated in
-    blocks of ``chunk_rows`` samples (default: HINGE_ROWS_BLOCK floats of blocks at once);
-    the result does not depend on the block size (per-sample arithmetic only)."""
+    (n, 6nh), ‖Φ_q‖ (Frobenius, (n,)), ‖ζ‖ (n,) and the data check of ``solve``
+    (‖Φ_q·q̈ − ζ‖ and that over ‖Φ_q‖·‖q̈‖ + ‖ζ‖, (n,) each): the fast path's kernel
+    (``kernels.dot_form.data_rows``, with its term scale), so the dense (n, 6nh, 7nb) Φ_q is
+    never built.  state : a BodyState (Λ, ω, ω̇ and a are read); evaluated in blocks of
+    ``chunk_rows`` samples (default: HINGE_ROWS_BLOCK floats of work at once); the result
+    does not depend on the block size (per-sample arithmetic only)."""
+    from ..constraints import FORMS
+    from ..fast import _raw_state
+    from ..kernels import numpy as kernels_numpy
+    from ..kernels import select_backend
+
+    if form not in FORMS:
+        raise ValueError(f"unknown constraint form {form!r}; expected one of {', '.join(FORMS)}")
     n, nb = state.L.shape[:2]
     nh = len(robot.joints)
     if chunk_rows is None:
         chunk_rows = max(1, HINGE_ROWS_BLOCK // max(1, 48 * nh))
-    r = np.empty((n, 6 * nh))
-    scale = np.empty((n, 6 * nh))
-    fro2 = np.zeros(n)
-    z2 = np.zeros(n)
-    acc = np.asarray(state.acc, float)
-    Ldd = np.asarray(state.Lddot, float)
-    for i0 in range(0, n, chunk_rows):
-        sl = slice(i0, min(n, i0 + chunk_rows))
-        L, A = state.L[sl], state.A[sl]
-        z = zeta(robot, L, state.Ldot[sl], form, A)
-        z2[sl] = np.einsum("ni,ni->n", z, z)
-        for j, hj in enumerate(hinge_jacobians(robot, L, form, A)):
-            p, c = hj.parent, hj.child
-            rows = slice(6 * j, 6 * j + 6)
-            rj = np.einsum("nij,nj->ni", hj.JLc, Ldd[sl, c])
-            sj = np.einsum("nij,nj->ni", np.abs(hj.JLc), np.abs(Ldd[sl, c]))
-            rj[:, :3] -= acc[sl, c]
-            sj[:, :3] += np.abs(acc[sl, c])
-            f2 = 3.0 + np.einsum("nij,nij->n", hj.JLc, hj.JLc)
-            if p >= 0:
-                rj += np.einsum("nij,nj->ni", hj.JLp, Ldd[sl, p])
-                sj += np.einsum("nij,nj->ni", np.abs(hj.JLp), np.abs(Ldd[sl, p]))
-                rj[:, :3] += acc[sl, p]
-                sj[:, :3] += np.abs(acc[sl, p])
-                f2 = f2 + 3.0 + np.einsum("nij,nij->n", hj.JLp, hj.JLp)
-            zj = z[:, rows]
-            r[sl, rows] = rj - zj
-            scale[sl, rows] = sj + np.abs(zj)
-            fro2[sl] += f2
-    return r, scale, np.sqrt(fro2), np.sqrt(z2)
-
-
-def _data_check(r, fro, z_abs, state):
-    """The data check of ``solve`` (:func:`sixdof_id.multipliers.data_check`) from the rows
-    of :func:`_hinge_rows`: ‖Φ_q·q̈ − ζ‖ (n,) and that over ‖Φ_q‖·‖q̈‖ + ‖ζ‖ (n,).
-    ``fro`` : ‖Φ_q‖ (n,); ``z_abs`` : ‖ζ‖ (n,)."""
-    a = np.linalg.norm(r, axis=1)
-    qn = np.sqrt(
-        np.einsum("nbi,nbi->n", state.acc, state.acc)
-        + np.einsum("nbi,nbi->n", state.Lddot, state.Lddot)
+    L, ow, od = _raw_state(state)
+    geo = kernels_numpy.geometry(robot, np.zeros(nb), np.zeros((nb, 3)))
+    o = select_backend(n).data_rows(
+        geo, L, ow, od, state.acc, paper=form == "paper", term_scale=True, chunk=chunk_rows
     )
-    den = fro * qn + z_abs
-    return a, a / np.where(den > 0, den, 1.0)
+    return o["rows"], o["scale"], o["fro"], o["zeta"], (o["dres"], o["drel"])
 
 
 def _group_rel(r, scale, rows) -> np.ndarray:

@@ -4,12 +4,10 @@ diagnoses (:mod:`.hypotheses`)."""
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
 from ..identify import inertia_regressor
-from ..quaternion import body_from_world, quaternion_acceleration, quaternion_rate, world_from_body
+from ..quaternion import body_from_world, world_from_body
 from ..state import BodyState
 from .hypotheses import (
     _CONJ_TEXT,
@@ -23,11 +21,11 @@ from .hypotheses import (
     _length_text,
     _moment_geometry_fit,
     _point_text,
+    _swap_diagnosis,
 )
 from .residuals import (
     _blocks,
     _col_names,
-    _data_check,
     _force_sums,
     _force_verdict,
     _group_rel,
@@ -46,13 +44,32 @@ from .results import CheckReport, CheckResult, _nanmax, _norm
 from .tolerances import FACTOR_RTOL, MIN_FD_SAMPLES, Tolerances
 
 
+def _verdict(name, title, measure, tol: Tolerances, groups, residual, failing, **kw):
+    """The :class:`CheckResult` of check ``name`` over ``groups`` (body or hinge names):
+    passed when no group fails; ``failing`` : the indices of the failing groups; ``kw``:
+    the other fields (diagnoses, info)."""
+    groups = list(groups)
+    return CheckResult(
+        name,
+        title,
+        measure,
+        tol.of(name),
+        groups,
+        residual,
+        not failing,
+        [groups[k] for k in failing],
+        **kw,
+    )
+
+
 def _check_quaternion_norm(samples, tol: Tolerances) -> tuple[CheckResult, np.ndarray]:
     q = np.asarray(samples.quaternion, dtype=float)
     nrm = _norm(q)
     dev = np.abs(nrm - 1.0)
     names = list(samples.body_names)
     lim = tol.vec("quaternion_norm", len(names))
-    failing = [names[b] for b in range(len(names)) if _nanmax(dev[:, b]) > lim[b]]
+    failing_idx = [b for b in range(len(names)) if _nanmax(dev[:, b]) > lim[b]]
+    failing = [names[b] for b in failing_idx]
     diag = []
     for b in failing:
         k = names.index(b)
@@ -61,16 +78,15 @@ def _check_quaternion_norm(samples, tol: Tolerances) -> tuple[CheckResult, np.nd
             f"{np.max(nrm[:, k]):.6g}): the four {b}.quaternion columns are not a rotation "
             "(wrong columns, scaled, or another angle convention)"
         )
-    res = CheckResult(
+    res = _verdict(
         "quaternion_norm",
         "quaternion norm, as given",
         "| ‖Λ‖ − 1 |",
-        tol.of("quaternion_norm"),
+        tol,
         names,
         dev,
-        not failing,
-        failing,
-        diag,
+        failing_idx,
+        diagnoses=diag,
     )
     safe = np.where(nrm[..., None] > 0, q / np.where(nrm[..., None] > 0, nrm[..., None], 1), q)
     return res, safe
@@ -104,16 +120,15 @@ def _finish_rate_check(
             tol.time_unit,
         )
     diag = _group_explanations(explained, names, what)
-    res = CheckResult(
+    res = _verdict(
         name,
         title,
         measure,
-        tol.of(name),
+        tol,
         names,
         rel,
-        not failing_idx,
-        [names[b] for b in failing_idx],
-        diag,
+        failing_idx,
+        diagnoses=diag,
         info={"explained": {names[b]: (e.key if e else None) for b, e in explained.items()}},
     )
     if n < MIN_FD_SAMPLES:
@@ -198,16 +213,14 @@ def _check_hinge_axes(robot, A, tol: Tolerances) -> CheckResult:
         dist[:, j] = _norm(up - uc)
     names = [jt.name for jt in robot.joints]
     lim = tol.vec("hinge_axes", nh)
-    failing = [names[j] for j in range(nh) if _nanmax(dist[:, j]) > lim[j]]
-    return CheckResult(
+    return _verdict(
         "hinge_axes",
         "hinge axes through the parent and through the child coincide",
         "|A_p·s_p − A_c·s_c| (rad)",
-        tol.of("hinge_axes"),
+        tol,
         names,
         dist,
-        not failing,
-        failing,
+        [j for j in range(nh) if _nanmax(dist[:, j]) > lim[j]],
     )
 
 
@@ -229,25 +242,23 @@ def _check_hinges(
     lim_rot = tol.vec("hinge_rotation", nh)
     fail_pos = [j for j in range(nh) if _nanmax(pos[:, j]) > lim_pos[j]]
     fail_rot = [j for j in range(nh) if _nanmax(rot[:, j]) > lim_rot[j]]
-    pos_check = CheckResult(
+    pos_check = _verdict(
         "hinge_points",
         "hinge-point accelerations from both bodies agree (position rows of Φ_q·q̈ = ζ)",
         "‖rows x,y,z of Φ_q·q̈ − ζ‖ / sum of term magnitudes",
-        tol.of("hinge_points"),
+        tol,
         names,
         pos,
-        not fail_pos,
-        [names[j] for j in fail_pos],
+        fail_pos,
     )
-    rot_check = CheckResult(
+    rot_check = _verdict(
         "hinge_rotation",
         "relative angular acceleration about the hinge axis (rotation rows of Φ_q·q̈ = ζ)",
         "‖rows rot1,rot2 of Φ_q·q̈ − ζ‖ / sum of term magnitudes",
-        tol.of("hinge_rotation"),
+        tol,
         names,
         rot,
-        not fail_rot,
-        [names[j] for j in fail_rot],
+        fail_rot,
     )
     # K = ω̇~ + ω~ω~ (n, nb, 3, 3) only where a hinge fails and needs a diagnosis
     K = _kin_K(samples.omega, samples.omegadot) if fail_pos else None
@@ -280,15 +291,14 @@ def _check_force(
     lim = tol.vec("force_balance", len(names))
     ok = _force_verdict(m, rel, lim, _mass_resolution(x, s))
     failing = [b for b in range(len(names)) if not ok[b]]
-    chk = CheckResult(
+    chk = _verdict(
         "force_balance",
         "net hinge force parallel to a − g, one mass ≥ 0 per body (fitted; massless is legal)",
         "|F_i − Σ F_k − m̂·(a − g)| / sum of term magnitudes",
-        tol.of("force_balance"),
-        list(names),
+        tol,
+        names,
         rel,
-        not failing,
-        [names[b] for b in failing],
+        failing,
         info={"mass": m},
     )
     if not failing:
@@ -321,15 +331,14 @@ def _check_moment(
     checkable = 3 * n > rank
     lim = tol.vec("moment_balance", len(names))
     failing = [b for b in range(len(names)) if checkable[b] and not _passes(rel[:, b], lim[b])]
-    chk = CheckResult(
+    chk = _verdict(
         "moment_balance",
         "hinge moments balance J·ω̇ + ω × J·ω, principal inertias fitted",
         "|t_i − W_i·Ĵ_i| / sum of term magnitudes",
-        tol.of("moment_balance"),
-        list(names),
+        tol,
+        names,
         rel,
-        not failing,
-        [names[b] for b in failing],
+        failing,
         info={"inertia": J},
     )
     if not checkable.any():
@@ -357,15 +366,10 @@ def _check_moment(
             f"(the moment balance of {fail_names} fails and holds after moving them)"
         )
         return chk
-    for a, b in itertools.combinations(range(len(names)), 2):
-        M = moment.copy()
-        M[:, [a, b]] = M[:, [b, a]]
-        if all_ok(M):
-            chk.diagnoses.append(
-                f"{names[a]} and {names[b]} moment columns look swapped: the moment balance "
-                f"of {fail_names} fails, and holds with the two swapped"
-            )
-            return chk
+    swap = _swap_diagnosis(moment, all_ok, names, "moment", fail_names)
+    if swap is not None:
+        chk.diagnoses.append(swap)
+        return chk
     for b in failing:
         M = moment.copy()
         M[:, b] = world_from_body(A[:, b], moment[:, b])
@@ -400,17 +404,22 @@ _OMEGA_FINE = ("ms", "qconj", "qorder")
 
 
 def _state(L, A, omega, omegadot, acc) -> BodyState:
-    """:func:`~sixdof_id.state.body_state` with A(Λ) (n, nb, 3, 3) already computed (the
-    rate check's, of the sign-continuous Λ: A(−Λ) = A(Λ)), built block by block."""
-    n, nb = L.shape[:2]
-    omega_b = body_from_world(A, omega)
-    omegadot_b = body_from_world(A, omegadot)
-    Ldot = np.empty(L.shape)
-    Lddot = np.empty(L.shape)
-    for sl in _blocks(n, nb):
-        Ldot[sl] = quaternion_rate(L[sl], omega_b[sl])
-        Lddot[sl] = quaternion_acceleration(L[sl], omega_b[sl], omegadot_b[sl])
-    return BodyState(L, A, omega_b, omegadot_b, Ldot, Lddot, np.asarray(acc, dtype=float))
+    """:func:`~sixdof_id.fast.body_state` with A(Λ) (n, nb, 3, 3) already computed (the
+    rate check's, of the sign-continuous Λ: A(−Λ) = A(Λ)); the measured world ω, ω̇ kept
+    for the kernels, Λ̇ and Λ̈ computed only if read."""
+    from ..fast import LazyBodyState
+
+    omega = np.asarray(omega, dtype=float)
+    omegadot = np.asarray(omegadot, dtype=float)
+    return LazyBodyState(
+        L,
+        A,
+        body_from_world(A, omega),
+        body_from_world(A, omegadot),
+        acc=np.asarray(acc, dtype=float),
+        omega_w=omega,
+        omegadot_w=omegadot,
+    )
 
 
 def _run_checks(robot, samples, form: str, tol: Tolerances) -> CheckReport:
@@ -454,8 +463,7 @@ def _run_checks(robot, samples, form: str, tol: Tolerances) -> CheckReport:
     )
 
     state = _state(L, A, omega, np.asarray(samples.omegadot, float), samples.acc)
-    rows, row_scale, fro, z_abs = _hinge_rows(robot, state, form, tol.chunk_rows)
-    dc_abs, dc_rel = _data_check(rows, fro, z_abs, state)
+    rows, row_scale, _, _, (dc_abs, dc_rel) = _hinge_rows(robot, state, form, tol.chunk_rows)
     dchk = CheckResult(
         "data_check",
         "Φ_q·q̈ = ζ, the bottom rows of Eq. (66), as `solve` reports it",
@@ -469,12 +477,15 @@ def _run_checks(robot, samples, form: str, tol: Tolerances) -> CheckReport:
     if dchk.passed is False:
         from ..constraints import row_names
 
-        worst = np.argsort(-np.max(np.abs(rows), axis=0))[:4]
+        # the four largest rows by their printed value (3 digits; ties in model order, so
+        # that round-off does not reorder equal rows)
+        top = [f"{v:.3g}" for v in np.max(np.abs(rows), axis=0)]
+        worst = sorted(range(len(top)), key=lambda r: -float(top[r]))[:4]
         rn = row_names(robot)
         dchk.failing = ["all"]
         dchk.consequences.append(
             "the data do not fit the model; the largest rows are "
-            + ", ".join(f"{rn[r]} ({np.max(np.abs(rows[:, r])):.3g})" for r in worst)
+            + ", ".join(f"{rn[r]} ({top[r]})" for r in worst)
             + "; the per-hinge checks below locate the cause"
         )
 

@@ -52,16 +52,49 @@ def body_kinematics(i, b, L, Wm, Dm, A):
     return matTvec(A, b, w), matTvec(A, b, d)
 
 
-def point_acceleration(i, b, Wm, Dm, ACC, wb, ww, C, c):
-    """The acceleration of a point fixed in body b at sample i, world: (γ, a + ω̇ × c + γ)
-    with the centripetal γ = ω × (ω × c) = ω·(ω(i)·C) − c·|ω|² (ω·(A C) = ω(i)·C).
+def quaternion_acceleration(l0, l1, l2, l3, ww, d0, d1, d2):
+    """Λ̈ = ½·Gᵀ(Λ)·ω̇(i) − ¼·|ω|²·Λ of SPEC §2, 4 entries; ww = |ω|², (d0, d1, d2) = ω̇(i)."""
+    g0, g1, g2, g3 = gt_times(l0, l1, l2, l3, d0, d1, d2)
+    q = 0.25 * ww
+    return 0.5 * g0 - q * l0, 0.5 * g1 - q * l1, 0.5 * g2 - q * l2, 0.5 * g3 - q * l3
 
-    C : the point in body axes (3-tuple), c = A·C (world); wb (nb, 3) ω(i); ww (nb,) |ω|²;
-    Wm, Dm, ACC : (n, nb, 3) world ω, ω̇ and centroid accelerations."""
+
+def rotation_partials(l0, l1, l2, l3, C):
+    """∂(A(Λ)·C)/∂Λ, the exact partials of SPEC §3, as the 12 entries of its 3×4 rows
+    (row-major): column 0 is 4λ0·C + 2·e × C, columns 1–3 are 2(e·C)·I + 2·e·Cᵀ − 2λ0·C̃.
+    C : a vector fixed in the body (3-tuple, body axes)."""
+    C0, C1, C2 = C
+    ec2 = 2.0 * dot3((l1, l2, l3), C)
+    x0, x1, x2 = cross3((l1, l2, l3), C)
+    a0, a1, a2, a3 = 2.0 * l0, 2.0 * l1, 2.0 * l2, 2.0 * l3
+    return (
+        mul(C0, 2.0 * a0) + 2.0 * x0, ec2 + mul(C0, a1), mul(C1, a1) + mul(C2, a0),
+        mul(C2, a1) - mul(C1, a0),
+        mul(C1, 2.0 * a0) + 2.0 * x1, mul(C0, a2) - mul(C2, a0), ec2 + mul(C1, a2),
+        mul(C2, a2) + mul(C0, a0),
+        mul(C2, 2.0 * a0) + 2.0 * x2, mul(C0, a3) + mul(C1, a0), mul(C1, a3) - mul(C0, a0),
+        ec2 + mul(C2, a3),
+    )  # fmt: skip
+
+
+def vector_acceleration(i, b, Wm, Dm, wb, ww, C, c):
+    """The second time derivative of the vector c = A·C fixed in body b at sample i, world,
+    in two parts: (γ, ω̇ × c), the centripetal γ = ω × (ω × c) = ω·(ω(i)·C) − c·|ω|²
+    (ω·(A C) = ω(i)·C).
+
+    C : the vector in body axes (3-tuple), c = A·C (world); wb (nb, 3) ω(i); ww (nb,) |ω|²;
+    Wm, Dm : (n, nb, 3) world ω, ω̇."""
     wC = dot3((wb[b, 0], wb[b, 1], wb[b, 2]), C)
     w2 = ww[b]
     gam = (Wm[i, b, 0] * wC - c[0] * w2, Wm[i, b, 1] * wC - c[1] * w2, Wm[i, b, 2] * wC - c[2] * w2)
-    x = cross3((Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2]), c)
+    return gam, cross3((Dm[i, b, 0], Dm[i, b, 1], Dm[i, b, 2]), c)
+
+
+def point_acceleration(i, b, Wm, Dm, ACC, wb, ww, C, c):
+    """The acceleration of a point fixed in body b at sample i, world: (γ, a + ω̇ × c + γ)
+    with c = A·C its lever from the centroid (:func:`vector_acceleration`); ACC : (n, nb, 3)
+    centroid accelerations, world."""
+    gam, x = vector_acceleration(i, b, Wm, Dm, wb, ww, C, c)
     return gam, (
         (ACC[i, b, 0] + x[0]) + gam[0],
         (ACC[i, b, 1] + x[1]) + gam[1],
@@ -93,8 +126,8 @@ def wrench_balance(i, b, A, hv, g, kid_ptr, kid, ACC, FRC, MOM):
     y = F_b − Σ_k F_k (world), t = A_bᵀ·[M_b + c_bb × F_b − Σ_k (M_k + c_bk × F_k)] (body),
     k over the children of b.
 
-    A[b] : A(Λ_b) (filled).  hv : (nh, 5, 3) hinge vectors (``compiled.geometry``: s_c, C_cj,
-    C_pj, f, h); g (3,).  ACC, FRC, MOM : (n, nb, 3[, m]) a, F_j, M_j (world, M_j about O_j).
+    A[b] : A(Λ_b) (filled).  hv : (nh, 6, 3) hinge vectors (``compiled.geometry``: s_c, C_cj,
+    C_pj, f, h, s_p); g (3,).  ACC, FRC, MOM : (n, nb, 3[, m]) a, F_j, M_j (world, M_j about O_j).
     Returns (x, y, t), 3-tuples."""
     x = (sub(ACC[i, b, 0], g[0]), sub(ACC[i, b, 1], g[1]), sub(ACC[i, b, 2], g[2]))
     F = (FRC[i, b, 0], FRC[i, b, 1], FRC[i, b, 2])
@@ -120,6 +153,7 @@ def regression_rows(i, b, A, hv, g, kid_ptr, kid, L, Wm, Dm, ACC, FRC, MOM):
 
 #: kernels compiled as they are by the compiled backend
 KERNELS = (
-    rotation, gt_times, body_kinematics, point_acceleration, euler_regressor, inertial_moment,
-    wrench_balance, regression_rows,
+    rotation, gt_times, body_kinematics, quaternion_acceleration, rotation_partials,
+    vector_acceleration, point_acceleration, euler_regressor, inertial_moment, wrench_balance,
+    regression_rows,
 )  # fmt: skip

@@ -54,7 +54,9 @@ from . import dot_form as dot_kernel
 from . import ops
 from .numpy import geometry, regressor_arrays, work_arrays
 
-__all__ = ["dot_form", "geometry", "normal_statistics", "regressors", "run", "n_threads"]
+__all__ = [
+    "data_rows", "dot_form", "geometry", "normal_statistics", "regressors", "run", "n_threads",
+]  # fmt: skip
 
 #: environment variable: the number of threads of the compiled sample loops (default: the
 #: CPUs this process may run on); ``1`` runs them in the calling thread
@@ -158,13 +160,15 @@ def run(
 # ---------------------------------------------------------------------------------------
 # the shared kernels, compiled from their own source
 # ---------------------------------------------------------------------------------------
-def _compile_as_written(fn):
+def _compile_as_written(fn, inline="always"):
     """Register fn's own source as its numba implementation (for calls from compiled code),
-    inlined into the caller (numba IR), so that no array argument is passed at run time."""
+    inlined into the caller (numba IR), so that no array argument is passed at run time;
+    ``inline="never"``: compiled once as a function of its own (for a large kernel called
+    once per sample, whose copies would multiply the compile time)."""
     names = fn.__code__.co_varnames[: fn.__code__.co_argcount]
     ns = {"_fn": fn}
     exec(f"def typer({', '.join(names)}):\n    return _fn", ns)  # same signature as fn
-    overload(fn, jit_options=dict(_OPTS), inline="always")(ns["typer"])
+    overload(fn, jit_options=dict(_OPTS), inline=inline)(ns["typer"])
 
 
 @overload(ops.mul, inline="always")
@@ -187,8 +191,10 @@ def _positive_or_one(x):
     return lambda x: x if x > 0 else 1.0
 
 
-for _fn in (*ops.COMPOSITES, *body_kernels.KERNELS):
+for _fn in (*ops.COMPOSITES, *body_kernels.KERNELS, *dot_kernel.KERNELS):
     _compile_as_written(_fn)
+for _fn in dot_kernel.CALLED_KERNELS:
+    _compile_as_written(_fn, inline="never")
 
 
 # ---------------------------------------------------------------------------------------
@@ -233,6 +239,27 @@ def dot_form(
 
 #: ``dot_form.dot_samples`` compiled from its own source
 _dot_samples = _njit()(dot_kernel.dot_samples)
+
+
+def data_rows(geo, L, omega, omegadot, acc, *, paper=False, term_scale=False, chunk=None):
+    """Φ_q·q̈ − ζ of every hinge row at every sample (``check``'s data rows): the dict of
+    ``kernels.numpy.data_rows`` (same arguments; ``chunk`` does not apply here), from
+    ``dot_form.data_rows_samples`` compiled from its own source."""
+    parent, hv, hs, m, J, g, kid_ptr, kid = geo
+    n, nb = L.shape[:2]
+    nh = parent.shape[0]
+    rows = np.empty((n, 6 * nh))
+    scale = np.empty((n if term_scale else 0, 6 * nh))
+    fro, zn, dres, drel = (np.empty(n) for _ in range(4))
+    args = (parent, hv, hs, _c(L), _c(omega), _c(omegadot), _c(acc), bool(paper), bool(term_scale))
+    outs = (rows, scale, fro, zn, dres, drel)
+    run(_data_rows_samples, n, *args, per_thread=lambda: work_arrays(nb, nh), after=outs)
+    outs = (rows, scale if term_scale else None, fro, zn, dres, drel)
+    return dict(zip(dot_kernel.DATA_ROWS_OUTPUTS, outs, strict=True))
+
+
+#: ``dot_form.data_rows_samples`` compiled from its own source
+_data_rows_samples = _njit()(dot_kernel.data_rows_samples)
 
 
 # ---------------------------------------------------------------------------------------

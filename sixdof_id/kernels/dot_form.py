@@ -8,12 +8,15 @@ w1 = u × v_f, w2 = u × v_h, the Gram matrix of [w1 w2] (rank), the data residu
 exact 42-row residual of its λ; the articulated-body elimination of δ = q̈_fwd − q̈_meas
 (leaves first, then root first).  The numpy backend runs it on blocks of samples (arrays
 with a trailing sample axis), the compiled backend on one sample at a time; neither
-restates it.
+restates it.  Its parts are functions of their own: :func:`body_terms`,
+:func:`hinge_geometry`, :func:`data_rows` (the data residual, also of the ``paper``
+rotation rows, with an optional per-row term scale) and :func:`data_relative`;
+:func:`data_rows_samples` runs the data residual alone (``check``'s rows).
 
 The compiled backend runs it over a range of samples i0:i1 of the measured arrays, one
 sample at a time; the numpy backend over one "sample" i = 0 of a block whose arrays carry
 a trailing axis of m samples.  Arguments (shapes of one sample, after the sample index):
-parent (nh,) int; hv (nh, 5, 3): s_c, C_cj, C_pj, f, h of each hinge; hs (nh, 2): |C_cj|²,
+parent (nh,) int; hv (nh, 6, 3): s_c, C_cj, C_pj, f, h, s_p of each hinge; hs (nh, 2): |C_cj|²,
 |C_pj|²; m (nb,) kg; J (nb, 3) kg·m²; g (3,) m/s²; L (nb, 4) unit Λ; Wm, Dm (nb, 3) world
 ω, ω̇; ACC (nb, 3) centroid accelerations; MOM (nb, 3) measured hinge moments (world);
 rank_rtol; gnorm (the floor ‖g‖ of the closing denominator); want_qddot; scratch
@@ -29,14 +32,18 @@ import numpy as np
 from .body import (
     body_kinematics,
     euler_regressor,
-    gt_times,
     inertial_moment,
     point_acceleration,
+    quaternion_acceleration,
+    rotation_partials,
+    vector_acceleration,
 )
 from .ops import add, cross3, dot3, matTvec, matvec, mul, positive_or_one, sub
 
 #: the outputs of :func:`dot_samples`, in its argument order (the backends' result keys)
 OUTPUTS = ("lam", "moment", "res", "smin", "rank_def", "close", "dres", "drel", "qdd")
+#: the outputs of :func:`data_rows_samples`, in its argument order
+DATA_ROWS_OUTPUTS = ("rows", "scale", "fro", "zeta", "dres", "drel")
 
 
 def scratch_shapes(nb: int, nh: int):
@@ -68,7 +75,281 @@ def scratch_shapes(nb: int, nh: int):
         ((6,), False),  # Ik
         ((6,), False),  # pw
         ((nb, 6), False),  # y
+        ((nh, 6), False),  # sc: the term scales of data_rows (written with term_scale only)
     )
+
+
+def body_terms(i, b, L, Wm, Dm, ACC, A, wb, db, ww):
+    """Body b at sample i: A(Λ_b) into A[b], ω(i), ω̇(i) into wb[b], db[b], |ω|² into ww[b];
+    returns (ω(i), ω̇(i), its share of ‖q̈‖²: |a|² + |Λ̈|², |Λ̈|² = ¼|ω̇|² + |ω|⁴/16 for
+    unit Λ)."""
+    w, d = body_kinematics(i, b, L, Wm, Dm, A)
+    wb[b, 0], wb[b, 1], wb[b, 2] = w
+    db[b, 0], db[b, 1], db[b, 2] = d
+    w2s = (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]
+    ww[b] = w2s
+    a0, a1, a2 = ACC[i, b, 0], ACC[i, b, 1], ACC[i, b, 2]
+    qq = (
+        ((a0 * a0 + a1 * a1) + a2 * a2)
+        + 0.25 * ((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2])
+        + 0.0625 * (w2s * w2s)
+    )
+    return w, d, qq
+
+
+def hinge_geometry(j, parent, hv, A, hg, gs):
+    """Hinge j's world vectors into hg[j] (columns u = A_c s_c, c_c, c_p, v_f, v_h,
+    w1 = u × v_f, w2 = u × v_h) and gs[j] (g11, g12, g22, 1/det of the Gram matrix of
+    [w1 w2], ·, Φ_j4 = v_f·u, Φ_j5 = v_h·u and the ½ ∂Φ_j4,5/∂Λ·Λ of child and parent);
+    returns (g11, g12, g22, det).  A[b] filled (:func:`body_terms`)."""
+    p = parent[j]
+    s = (hv[j, 0, 0], hv[j, 0, 1], hv[j, 0, 2])
+    Cp = (hv[j, 2, 0], hv[j, 2, 1], hv[j, 2, 2])
+    f = (hv[j, 3, 0], hv[j, 3, 1], hv[j, 3, 2])
+    h = (hv[j, 4, 0], hv[j, 4, 1], hv[j, 4, 2])
+    u = matvec(A, j, s)
+    cc = matvec(A, j, (hv[j, 1, 0], hv[j, 1, 1], hv[j, 1, 2]))
+    if p < 0:
+        cp, vf, vh = Cp, f, h
+    else:
+        cp, vf, vh = matvec(A, p, Cp), matvec(A, p, f), matvec(A, p, h)
+    w1 = cross3(u, vf)
+    w2 = cross3(u, vh)
+    for k in range(3):
+        hg[j, k, 0], hg[j, k, 1], hg[j, k, 2] = u[k], cc[k], cp[k]
+        hg[j, k, 3], hg[j, k, 4], hg[j, k, 5], hg[j, k, 6] = vf[k], vh[k], w1[k], w2[k]
+    g11, g12, g22 = dot3(w1, w1), dot3(w1, w2), dot3(w2, w2)
+    det = g11 * g22 - g12 * g12
+    ef, eh = dot3(vf, u), dot3(vh, u)  # Φ_j4, Φ_j5
+    gs[j, 0], gs[j, 1], gs[j, 2], gs[j, 3] = g11, g12, g22, 1.0 / det
+    gs[j, 5], gs[j, 6] = ef, eh
+    # ½ ∂Φ_j4/∂Λ·Λ for child and parent: ∂(A x)/∂Λ·Λ = 2(A x + x) (Eq. 24's A)
+    gs[j, 7], gs[j, 8] = ef + dot3(vf, s), eh + dot3(vh, s)
+    gs[j, 9], gs[j, 10] = ef + dot3(u, f), eh + dot3(u, h)
+    return g11, g12, g22, det
+
+
+def _row_terms(K, r, x):
+    """Σ_m |K[r, m]|·|x_m|: K the 12 entries of a 3×4 matrix (row-major), x a 4-vector."""
+    return ((abs(K[4 * r]) * abs(x[0]) + abs(K[4 * r + 1]) * abs(x[1]))
+            + abs(K[4 * r + 2]) * abs(x[2])) + abs(K[4 * r + 3]) * abs(x[3])  # fmt: skip
+
+
+def _row_norm2(K, r):
+    """Σ_m K[r, m]²: K the 12 entries of a 3×4 matrix (row-major)."""
+    return ((K[4 * r] * K[4 * r] + K[4 * r + 1] * K[4 * r + 1])
+            + K[4 * r + 2] * K[4 * r + 2]) + K[4 * r + 3] * K[4 * r + 3]  # fmt: skip
+
+
+def _dot_terms(v, K, x):
+    """Σ_m |(vᵀK)_m|·|x_m|: v a 3-vector, K 3×4 (12 entries), x a 4-vector."""
+    t = 0.0
+    for m in range(4):
+        t = t + abs(dot3(v, (K[m], K[4 + m], K[8 + m]))) * abs(x[m])
+    return t
+
+
+def _lambda_ddot(i, b, L, db, ww):
+    """Λ̈ of body b at sample i (:func:`~.body.quaternion_acceleration`)."""
+    return quaternion_acceleration(
+        L[i, b, 0], L[i, b, 1], L[i, b, 2], L[i, b, 3], ww[b], db[b, 0], db[b, 1], db[b, 2]
+    )
+
+
+def data_rows(i, parent, hv, hs, L, Wm, Dm, ACC, A, wb, db, ww, hg, gs, rho, paper, term_scale,
+              sc):  # fmt: skip
+    """The data residual ρ = Φ_q·q̈ − ζ of every hinge at sample i (SPEC §6, data check)
+    without the dense Φ_q, from the measured ω, ω̇ and a (the fast path's and ``check``'s).
+
+    Rows 1–3: the difference of the hinge-point accelerations a + ω̇ × c + ω × (ω × c) of the
+    parent and the child; rows 4–5: d²/dt² of the rotation rows — (A_p f)·(A_c s_c) and
+    (A_p h)·(A_c s_c) (``dot``), or the world e1, e2 components of A_p s_p − A_c s_c
+    (``paper``: SPEC §4) — from the measured ω, ω̇; row 6 (normalization) vanishes
+    identically (Λ̈ is built from ω, ω̇).  ζ of the dense rows is Φ_q·q̈ − ρ with the
+    Λ-direction part of Λ̈ moved right: the second derivative of x = A(Λ)·X along Λ̇ is
+    2A₂(Λ̇)X = γ + ½|ω|²(x + X) (γ = ω × (ω × x)).
+
+    Needs :func:`body_terms` and :func:`hinge_geometry` of the sample (A, wb, db, ww, hg,
+    gs).  Writes ρ_j1..5 into rho[j] and, with ``term_scale``, the magnitude of each row's
+    terms, Σ |Φ_q|·|q̈| + |ζ| (the scale ``check`` measures a row against, 6 per hinge),
+    into sc[j]; the option costs nothing when off.  paper : the ``paper`` rotation rows
+    (else ``dot``).  Returns (Σ|ρ|², ‖ζ‖², ‖Φ_q‖_F²) over the hinges.
+    """
+    nh = parent.shape[0]
+    dres2 = 0.0
+    zz2 = 0.0
+    phi2 = 0.0
+    for j in range(nh):
+        p = parent[j]
+        c = j
+        s = (hv[j, 0, 0], hv[j, 0, 1], hv[j, 0, 2])
+        Cc = (hv[j, 1, 0], hv[j, 1, 1], hv[j, 1, 2])
+        Cp = (hv[j, 2, 0], hv[j, 2, 1], hv[j, 2, 2])
+        u = (hg[j, 0, 0], hg[j, 1, 0], hg[j, 2, 0])
+        cc = (hg[j, 0, 1], hg[j, 1, 1], hg[j, 2, 1])
+        cp = (hg[j, 0, 2], hg[j, 1, 2], hg[j, 2, 2])
+        vf = (hg[j, 0, 3], hg[j, 1, 3], hg[j, 2, 3])
+        vh = (hg[j, 0, 4], hg[j, 1, 4], hg[j, 2, 4])
+        wc = (Wm[i, c, 0], Wm[i, c, 1], Wm[i, c, 2])
+        alc = (Dm[i, c, 0], Dm[i, c, 1], Dm[i, c, 2])
+        wbc = (wb[c, 0], wb[c, 1], wb[c, 2])
+        wwc = ww[c]
+        hwc = 0.5 * wwc
+        (gc0, gc1, gc2), (hc0, hc1, hc2) = point_acceleration(i, c, Wm, Dm, ACC, wb, ww, Cc, cc)
+        uc = dot3(wbc, s)  # ω_c·u
+        ef, eh = gs[j, 5], gs[j, 6]
+        if p >= 0:
+            hwp = 0.5 * ww[p]
+            wp = (Wm[i, p, 0], Wm[i, p, 1], Wm[i, p, 2])
+            alp = (Dm[i, p, 0], Dm[i, p, 1], Dm[i, p, 2])
+            (gp0, gp1, gp2), hp = point_acceleration(i, p, Wm, Dm, ACC, wb, ww, Cp, cp)
+            rp0, rp1, rp2 = hp[0] - hc0, hp[1] - hc1, hp[2] - hc2
+            dw = (wc[0] - wp[0], wc[1] - wp[1], wc[2] - wp[2])
+            dal = (alc[0] - alp[0], alc[1] - alp[1], alc[2] - alp[2])
+            pu = dot3(wp, u)
+            du = uc - pu
+            dd = dot3(dw, dw)
+            zf = (pu * dot3(dw, vf) + dd * ef) - du * dot3(wc, vf)
+            zh = (pu * dot3(dw, vh) + dd * eh) - du * dot3(wc, vh)
+        else:
+            hwp = 0.0
+            gp0, gp1, gp2 = 0.0, 0.0, 0.0
+            rp0, rp1, rp2 = -hc0, -hc1, -hc2
+            dal = alc
+            dd = wwc
+            zf = dd * ef - uc * dot3(wc, vf)
+            zh = dd * eh - uc * dot3(wc, vh)
+        # ζ of the position rows
+        z0 = (gc0 - gp0) + (cc[0] + Cc[0]) * hwc
+        z1 = (gc1 - gp1) + (cc[1] + Cc[1]) * hwc
+        z2 = (gc2 - gp2) + (cc[2] + Cc[2]) * hwc
+        # ‖Φ_q‖_F² of the position and normalization rows: ‖∂(A C)/∂Λ‖_F² = 16|C|² +
+        # 8 C·(A C), the ±I on r and |2Λ|² = 4  (unit Λ)
+        phij = (7.0 + 16.0 * hs[j, 0]) + 8.0 * dot3(Cc, cc)
+        if p >= 0:
+            z0 = z0 - (cp[0] + Cp[0]) * hwp
+            z1 = z1 - (cp[1] + Cp[1]) * hwp
+            z2 = z2 - (cp[2] + Cp[2]) * hwp
+            phij = phij + ((3.0 + 16.0 * hs[j, 1]) + 8.0 * dot3(Cp, cp))
+        if paper:
+            # rows 4–5: [ẍ_p − ẍ_c]_{1,2}, x_p = A_p s_p, x_c = A_c s_c = u
+            sp = (hv[j, 5, 0], hv[j, 5, 1], hv[j, 5, 2])
+            (uq0, uq1, _), (ux0, ux1, _) = vector_acceleration(i, c, Wm, Dm, wb, ww, s, u)
+            rf = -(ux0 + uq0)
+            rh = -(ux1 + uq1)
+            zfd = uq0 + (u[0] + s[0]) * hwc
+            zhd = uq1 + (u[1] + s[1]) * hwc
+            Kc = rotation_partials(L[i, c, 0], L[i, c, 1], L[i, c, 2], L[i, c, 3], s)
+            phij = phij + (_row_norm2(Kc, 0) + _row_norm2(Kc, 1))
+            if p >= 0:
+                up = matvec(A, p, sp)
+                (pq0, pq1, _), (px0, px1, _) = vector_acceleration(i, p, Wm, Dm, wb, ww, sp, up)
+                rf = rf + (px0 + pq0)
+                rh = rh + (px1 + pq1)
+                zfd = zfd - (pq0 + (up[0] + sp[0]) * hwp)
+                zhd = zhd - (pq1 + (up[1] + sp[1]) * hwp)
+                Kp = rotation_partials(L[i, p, 0], L[i, p, 1], L[i, p, 2], L[i, p, 3], sp)
+                phij = phij + (_row_norm2(Kp, 0) + _row_norm2(Kp, 1))
+        else:
+            w1 = (hg[j, 0, 5], hg[j, 1, 5], hg[j, 2, 5])
+            w2 = (hg[j, 0, 6], hg[j, 1, 6], hg[j, 2, 6])
+            rf = dot3(dal, w1) - zf
+            rh = dot3(dal, w2) - zh
+            cf, ch = gs[j, 7], gs[j, 8]
+            zfd = zf - hwc * cf
+            zhd = zh - hwc * ch
+            # ‖vᵀ ∂(A s)/∂Λ‖² = 4|A s × v|² + 4(v·(A s + s))²  (unit Λ)
+            g4 = 4.0 * (gs[j, 0] + gs[j, 2])
+            phij = phij + (g4 + 4.0 * (cf * cf + ch * ch))
+            if p >= 0:
+                pf, ph = gs[j, 9], gs[j, 10]
+                zfd = zfd - hwp * pf
+                zhd = zhd - hwp * ph
+                phij = phij + (g4 + 4.0 * (pf * pf + ph * ph))
+        rho[j, 0], rho[j, 1], rho[j, 2], rho[j, 3], rho[j, 4] = rp0, rp1, rp2, rf, rh
+        dres2 = dres2 + (((rp0 * rp0 + rp1 * rp1) + rp2 * rp2) + (rf * rf + rh * rh))
+        zz2 = zz2 + ((((z0 * z0 + z1 * z1) + z2 * z2) + zfd * zfd) + zhd * zhd) + hwc * hwc
+        phi2 = phi2 + phij
+        if term_scale:
+            # Σ_m |Φ_q[r, m]|·|q̈_m| + |ζ_r| per row, with Φ_q's Λ blocks from the exact
+            # partials ∂(A X)/∂Λ (SPEC §3) and Λ̈ = ½Gᵀω̇(i) − ¼|ω|²Λ (SPEC §2)
+            lc0, lc1, lc2, lc3 = L[i, c, 0], L[i, c, 1], L[i, c, 2], L[i, c, 3]
+            xc = _lambda_ddot(i, c, L, db, ww)
+            Jc = rotation_partials(lc0, lc1, lc2, lc3, Cc)
+            Kc = rotation_partials(lc0, lc1, lc2, lc3, s)
+            for k in range(3):
+                sc[j, k] = _row_terms(Jc, k, xc) + abs(ACC[i, c, k])
+            if paper:
+                sf = _row_terms(Kc, 0, xc)
+                sh = _row_terms(Kc, 1, xc)
+            else:
+                sf = _dot_terms(vf, Kc, xc)
+                sh = _dot_terms(vh, Kc, xc)
+            if p >= 0:
+                lp0, lp1, lp2, lp3 = L[i, p, 0], L[i, p, 1], L[i, p, 2], L[i, p, 3]
+                xp = _lambda_ddot(i, p, L, db, ww)
+                Jp = rotation_partials(lp0, lp1, lp2, lp3, Cp)
+                for k in range(3):
+                    sc[j, k] = sc[j, k] + (_row_terms(Jp, k, xp) + abs(ACC[i, p, k]))
+                if paper:
+                    sp = (hv[j, 5, 0], hv[j, 5, 1], hv[j, 5, 2])
+                    Kp = rotation_partials(lp0, lp1, lp2, lp3, sp)
+                    sf = sf + _row_terms(Kp, 0, xp)
+                    sh = sh + _row_terms(Kp, 1, xp)
+                else:
+                    f = (hv[j, 3, 0], hv[j, 3, 1], hv[j, 3, 2])
+                    h = (hv[j, 4, 0], hv[j, 4, 1], hv[j, 4, 2])
+                    sf = sf + _dot_terms(u, rotation_partials(lp0, lp1, lp2, lp3, f), xp)
+                    sh = sh + _dot_terms(u, rotation_partials(lp0, lp1, lp2, lp3, h), xp)
+            sc[j, 0] = sc[j, 0] + abs(z0)
+            sc[j, 1] = sc[j, 1] + abs(z1)
+            sc[j, 2] = sc[j, 2] + abs(z2)
+            sc[j, 3] = sf + abs(zfd)
+            sc[j, 4] = sh + abs(zhd)
+            sc[j, 5] = (
+                2.0 * (((abs(lc0) * abs(xc[0]) + abs(lc1) * abs(xc[1])) + abs(lc2) * abs(xc[2]))
+                       + abs(lc3) * abs(xc[3]))
+                + hwc
+            )  # fmt: skip
+    return dres2, zz2, phi2
+
+
+def data_relative(dres2, zz2, phi2, qq):
+    """(‖Φ_q·q̈ − ζ‖, that over ‖Φ_q‖_F·‖q̈‖ + ‖ζ‖) from the sums of :func:`data_rows` and
+    ‖q̈‖² (:func:`body_terms`): the data check of ``solve`` (``multipliers.data_check``)."""
+    dr = np.sqrt(dres2)
+    return dr, dr / positive_or_one(np.sqrt(phi2) * np.sqrt(qq) + np.sqrt(zz2))
+
+
+def data_rows_samples(i0, i1, parent, hv, hs, L, Wm, Dm, ACC, paper, term_scale, work, R, S,
+                      fro, zn, dres, drel):  # fmt: skip
+    """:func:`data_rows` at samples i0:i1: R (n, 6·nh) the rows Φ_q·q̈ − ζ (row 6 of each
+    hinge 0), S (n, 6·nh) their term scales (written with ``term_scale``), fro ‖Φ_q‖_F,
+    zn ‖ζ‖, dres and drel (n,) of :func:`data_relative`.  work : :func:`scratch_shapes`."""
+    A, wb, db, ww, hg, gs, rho, sc = (
+        work[0], work[1], work[2], work[4], work[7], work[8], work[9], work[25]
+    )  # fmt: skip
+    nb = L.shape[1]
+    nh = parent.shape[0]
+    for i in range(i0, i1):
+        qq = 0.0
+        for b in range(nb):
+            qq = qq + body_terms(i, b, L, Wm, Dm, ACC, A, wb, db, ww)[2]
+        for j in range(nh):
+            hinge_geometry(j, parent, hv, A, hg, gs)
+        dres2, zz2, phi2 = data_rows(
+            i, parent, hv, hs, L, Wm, Dm, ACC, A, wb, db, ww, hg, gs, rho, paper, term_scale, sc
+        )
+        for j in range(nh):
+            for k in range(5):
+                R[i, 6 * j + k] = rho[j, k]
+            R[i, 6 * j + 5] = 0.0
+            if term_scale:
+                for k in range(6):
+                    S[i, 6 * j + k] = sc[j, k]
+        fro[i] = np.sqrt(phi2)
+        zn[i] = np.sqrt(zz2)
+        dres[i], drel[i] = data_relative(dres2, zz2, phi2, qq)
 
 
 def dot_samples(
@@ -77,7 +358,7 @@ def dot_samples(
 ):  # fmt: skip
     """Every output of the ``dot`` form at samples i0:i1 (see the module docstring)."""
     (A, wb, db, inert, ww, O, r, hg, gs, rho, Fs, Ss, Ns, Ps, S6, pA,
-     Ud, coef, kap, s6, I6, U, Ik, pw, y) = work  # fmt: skip
+     Ud, coef, kap, s6, I6, U, Ik, pw, y, sc) = work  # fmt: skip
     nb = L.shape[1]
     nh = parent.shape[0]
 
@@ -85,50 +366,18 @@ def dot_samples(
         # ---- per body: world kinematics and inertial terms --------------------------------
         qq = 0.0
         for b in range(nb):
-            w, d = body_kinematics(i, b, L, Wm, Dm, A)
-            wb[b, 0], wb[b, 1], wb[b, 2] = w
-            db[b, 0], db[b, 1], db[b, 2] = d
+            w, d, qb = body_terms(i, b, L, Wm, Dm, ACC, A, wb, db, ww)
             ib = inertial_moment(euler_regressor(w, d), (J[b, 0], J[b, 1], J[b, 2]))
             inert[b, 0], inert[b, 1], inert[b, 2] = matvec(A, b, ib)
-            w2s = (w[0] * w[0] + w[1] * w[1]) + w[2] * w[2]
-            ww[b] = w2s
-            a0, a1, a2 = ACC[i, b, 0], ACC[i, b, 1], ACC[i, b, 2]
-            # ‖q̈‖² = Σ |a|² + |Λ̈|², |Λ̈|² = ¼|ω̇|² + |ω|⁴/16 (unit Λ)
-            qq = qq + (
-                ((a0 * a0 + a1 * a1) + a2 * a2)
-                + 0.25 * ((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2])
-                + 0.0625 * (w2s * w2s)
-            )
+            qq = qq + qb
 
         # ---- per hinge: geometry, Gram matrix, actuator torque, rank ---------------------
         sm = np.inf
         rdef = 0
         for j in range(nh):
-            p = parent[j]
-            s = (hv[j, 0, 0], hv[j, 0, 1], hv[j, 0, 2])
-            Cp = (hv[j, 2, 0], hv[j, 2, 1], hv[j, 2, 2])
-            f = (hv[j, 3, 0], hv[j, 3, 1], hv[j, 3, 2])
-            h = (hv[j, 4, 0], hv[j, 4, 1], hv[j, 4, 2])
-            u = matvec(A, j, s)
-            cc = matvec(A, j, (hv[j, 1, 0], hv[j, 1, 1], hv[j, 1, 2]))
-            if p < 0:
-                cp, vf, vh = Cp, f, h
-            else:
-                cp, vf, vh = matvec(A, p, Cp), matvec(A, p, f), matvec(A, p, h)
-            w1 = cross3(u, vf)
-            w2 = cross3(u, vh)
-            for k in range(3):
-                hg[j, k, 0], hg[j, k, 1], hg[j, k, 2] = u[k], cc[k], cp[k]
-                hg[j, k, 3], hg[j, k, 4], hg[j, k, 5], hg[j, k, 6] = vf[k], vh[k], w1[k], w2[k]
-            g11, g12, g22 = dot3(w1, w1), dot3(w1, w2), dot3(w2, w2)
-            det = g11 * g22 - g12 * g12
-            ef, eh = dot3(vf, u), dot3(vh, u)  # Φ_j4, Φ_j5
-            gs[j, 0], gs[j, 1], gs[j, 2], gs[j, 3] = g11, g12, g22, 1.0 / det
+            g11, g12, g22, det = hinge_geometry(j, parent, hv, A, hg, gs)
+            u = (hg[j, 0, 0], hg[j, 1, 0], hg[j, 2, 0])
             gs[j, 4] = dot3((MOM[i, j, 0], MOM[i, j, 1], MOM[i, j, 2]), u)  # τ_j = M_j·u_j
-            gs[j, 5], gs[j, 6] = ef, eh
-            # ½ ∂Φ_j4/∂Λ·Λ for child and parent: ∂(A x)/∂Λ·Λ = 2(A x + x) (Eq. 24's A)
-            gs[j, 7], gs[j, 8] = ef + dot3(vf, s), eh + dot3(vh, s)
-            gs[j, 9], gs[j, 10] = ef + dot3(u, f), eh + dot3(u, h)
             # rank of [w1 w2]: σ_min/σ_max from the eigenvalues of the 2×2 Gram matrix
             lmax = 0.5 * (g11 + g22) + np.sqrt(0.25 * (g11 - g22) ** 2 + g12 * g12)
             safe = positive_or_one(lmax)
@@ -138,80 +387,9 @@ def dot_samples(
             rdef = rdef + (lmax <= 0)
 
         # ---- data residual Φ_q q̈ − ζ per hinge and the dense norms ‖Φ_q‖_F, ‖ζ‖ ------------
-        # rows 1–3: difference of the hinge-point accelerations a + ω̇ × c + ω × (ω × c) of the
-        # parent and the child; rows 4–5: d²/dt² (v·u) from the measured ω, ω̇; row 6 vanishes.
-        # ω·(A C) = ω(i)·C, so the centripetal terms need no world dot products.
-        dres2 = 0.0
-        zz2 = 0.0
-        phi2 = 0.0
-        for j in range(nh):
-            p = parent[j]
-            c = j
-            s = (hv[j, 0, 0], hv[j, 0, 1], hv[j, 0, 2])
-            Cc = (hv[j, 1, 0], hv[j, 1, 1], hv[j, 1, 2])
-            Cp = (hv[j, 2, 0], hv[j, 2, 1], hv[j, 2, 2])
-            u = (hg[j, 0, 0], hg[j, 1, 0], hg[j, 2, 0])
-            cc = (hg[j, 0, 1], hg[j, 1, 1], hg[j, 2, 1])
-            cp = (hg[j, 0, 2], hg[j, 1, 2], hg[j, 2, 2])
-            vf = (hg[j, 0, 3], hg[j, 1, 3], hg[j, 2, 3])
-            vh = (hg[j, 0, 4], hg[j, 1, 4], hg[j, 2, 4])
-            wc = (Wm[i, c, 0], Wm[i, c, 1], Wm[i, c, 2])
-            alc = (Dm[i, c, 0], Dm[i, c, 1], Dm[i, c, 2])
-            wbc = (wb[c, 0], wb[c, 1], wb[c, 2])
-            wwc = ww[c]
-            (gc0, gc1, gc2), (hc0, hc1, hc2) = point_acceleration(i, c, Wm, Dm, ACC, wb, ww, Cc, cc)
-            uc = dot3(wbc, s)  # ω_c·u
-            ef, eh = gs[j, 5], gs[j, 6]
-            if p >= 0:
-                wp = (Wm[i, p, 0], Wm[i, p, 1], Wm[i, p, 2])
-                alp = (Dm[i, p, 0], Dm[i, p, 1], Dm[i, p, 2])
-                (gp0, gp1, gp2), hp = point_acceleration(i, p, Wm, Dm, ACC, wb, ww, Cp, cp)
-                rp0, rp1, rp2 = hp[0] - hc0, hp[1] - hc1, hp[2] - hc2
-                dw = (wc[0] - wp[0], wc[1] - wp[1], wc[2] - wp[2])
-                dal = (alc[0] - alp[0], alc[1] - alp[1], alc[2] - alp[2])
-                pu = dot3(wp, u)
-                du = uc - pu
-                dd = dot3(dw, dw)
-                zf = (pu * dot3(dw, vf) + dd * ef) - du * dot3(wc, vf)
-                zh = (pu * dot3(dw, vh) + dd * eh) - du * dot3(wc, vh)
-            else:
-                gp0, gp1, gp2 = 0.0, 0.0, 0.0
-                rp0, rp1, rp2 = -hc0, -hc1, -hc2
-                dal = alc
-                dd = wwc
-                zf = dd * ef - uc * dot3(wc, vf)
-                zh = dd * eh - uc * dot3(wc, vh)
-            w1 = (hg[j, 0, 5], hg[j, 1, 5], hg[j, 2, 5])
-            w2 = (hg[j, 0, 6], hg[j, 1, 6], hg[j, 2, 6])
-            rf = dot3(dal, w1) - zf
-            rh = dot3(dal, w2) - zh
-            rho[j, 0], rho[j, 1], rho[j, 2], rho[j, 3], rho[j, 4] = rp0, rp1, rp2, rf, rh
-            dres2 = dres2 + (((rp0 * rp0 + rp1 * rp1) + rp2 * rp2) + (rf * rf + rh * rh))
-            # ζ of the dense rows: ζ = Φ_q q̈ − ρ, with the Λ-direction part of Λ̈ moved right
-            hwc = 0.5 * wwc
-            z0 = (gc0 - gp0) + (cc[0] + Cc[0]) * hwc
-            z1 = (gc1 - gp1) + (cc[1] + Cc[1]) * hwc
-            z2 = (gc2 - gp2) + (cc[2] + Cc[2]) * hwc
-            cf, ch = gs[j, 7], gs[j, 8]
-            zfd = zf - hwc * cf
-            zhd = zh - hwc * ch
-            # ‖Φ_q‖_F² of hinge j's rows: ‖∂(A C)/∂Λ‖_F² = 16|C|² + 8 C·(A C) and
-            # ‖vᵀ ∂(A s)/∂Λ‖² = 4|A s × v|² + 4(v·(A s + s))²  (unit Λ)
-            g4 = 4.0 * (gs[j, 0] + gs[j, 2])
-            phij = ((7.0 + 16.0 * hs[j, 0]) + 8.0 * dot3(Cc, cc) + g4) + 4.0 * (cf * cf + ch * ch)
-            if p >= 0:
-                hwp = 0.5 * ww[p]
-                z0 = z0 - (cp[0] + Cp[0]) * hwp
-                z1 = z1 - (cp[1] + Cp[1]) * hwp
-                z2 = z2 - (cp[2] + Cp[2]) * hwp
-                pf, ph = gs[j, 9], gs[j, 10]
-                zfd = zfd - hwp * pf
-                zhd = zhd - hwp * ph
-                phij = phij + (
-                    ((3.0 + 16.0 * hs[j, 1]) + 8.0 * dot3(Cp, cp) + g4) + 4.0 * (pf * pf + ph * ph)
-                )
-            zz2 = zz2 + ((((z0 * z0 + z1 * z1) + z2 * z2) + zfd * zfd) + zhd * zhd) + hwc * hwc
-            phi2 = phi2 + phij
+        dres2, zz2, phi2 = data_rows(
+            i, parent, hv, hs, L, Wm, Dm, ACC, A, wb, db, ww, hg, gs, rho, False, False, sc
+        )
 
         # ---- positions about the world origin (root first): hinge points O_j, centroids r_c --
         for j in range(nh):
@@ -420,21 +598,25 @@ def dot_samples(
                 qdd[i, base + 2] = ACC[i, j, 2] + da2
                 # Λ̈ + ½Gᵀ·Aᵀδω̇ = ½Gᵀ(ω̇(i) + Aᵀδω̇) − ¼|ω|²Λ
                 t0, t1, t2 = matTvec(A, j, e)
-                g0, g1, g2, g3 = gt_times(
-                    L[i, j, 0], L[i, j, 1], L[i, j, 2], L[i, j, 3],
-                    0.5 * (db[j, 0] + t0), 0.5 * (db[j, 1] + t1), 0.5 * (db[j, 2] + t2),
+                (
+                    qdd[i, base + 3], qdd[i, base + 4], qdd[i, base + 5], qdd[i, base + 6],
+                ) = quaternion_acceleration(
+                    L[i, j, 0], L[i, j, 1], L[i, j, 2], L[i, j, 3], ww[j],
+                    db[j, 0] + t0, db[j, 1] + t1, db[j, 2] + t2,
                 )  # fmt: skip
-                qw = 0.25 * ww[j]
-                qdd[i, base + 3] = g0 - qw * L[i, j, 0]
-                qdd[i, base + 4] = g1 - qw * L[i, j, 1]
-                qdd[i, base + 5] = g2 - qw * L[i, j, 2]
-                qdd[i, base + 6] = g3 - qw * L[i, j, 3]
 
         # ---- finalize --------------------------------------------------------------------
         res[i] = np.sqrt(res2) / positive_or_one(np.sqrt(bb2))
         smin[i] = sm
         rank_def[i] = rdef
-        dr = np.sqrt(dres2)
-        dres[i] = dr
-        drel[i] = dr / positive_or_one(np.sqrt(phi2) * np.sqrt(qq) + np.sqrt(zz2))
+        dres[i], drel[i] = data_relative(dres2, zz2, phi2, qq)
         close[i] = np.sqrt(dq2) / np.maximum(np.sqrt(qq), gnorm)
+
+
+#: the kernels :func:`dot_samples` and :func:`data_rows_samples` call, compiled as written
+#: by the compiled backend: inlined into their callers, except :data:`CALLED_KERNELS`
+KERNELS = (body_terms, hinge_geometry, _row_terms, _row_norm2, _dot_terms, _lambda_ddot,
+           data_relative)  # fmt: skip
+#: compiled once as functions of their own, called once per sample (data_rows holds the
+#: ``paper`` rows and the term scale as well: inlined, they would lengthen every compile)
+CALLED_KERNELS = (data_rows,)

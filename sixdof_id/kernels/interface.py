@@ -16,8 +16,10 @@ subtree accumulation   ``body.wrench_balance``: y = F_i − Σ F_k, t = A_iᵀ[M
                        − Σ (M_k + c_ik × F_k)] (SPEC §6); :func:`Backend.regressors`
 joint rows             Φ, Φ_q, ζ per hinge: :func:`joint_rows` (``constraints``, SPEC §3–4)
 λ sweep                ``dot_form.dot_samples``, backward sweep (SPEC §5)
-data residual          Φ_q·q̈ − ζ per hinge and its dense normalization (``dot_form``; the
-                       dense reference :func:`data_residual`)
+data residual          Φ_q·q̈ − ζ per hinge row, ``dot`` or ``paper`` rotation rows, and its
+                       dense normalization: ``dot_form.data_rows`` (the fast path's and, with
+                       its term scale |Φ_q|·|q̈| + |ζ| per row, ``check``'s);
+                       :func:`Backend.data_rows`; the dense reference :func:`data_residual`
 closing elimination    the articulated-body elimination of δ = q̈_fwd − q̈ (``dot_form``)
 =====================  =====================================================================
 
@@ -45,6 +47,11 @@ class Backend(Protocol):
         chunk=None,
     ) -> dict:  # fmt: skip
         """λ, its residual, rank, the data residual and the closing check (SPEC §3–6)."""
+
+    def data_rows(
+        self, geo, L, omega, omegadot, acc, *, paper=False, term_scale=False, chunk=None
+    ) -> dict:
+        """Φ_q·q̈ − ζ per hinge row, its term scale, ‖Φ_q‖_F, ‖ζ‖ and the data check (SPEC §6)."""
 
 
 def joint_rows(robot, L, form="dot", A=None):

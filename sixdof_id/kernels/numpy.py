@@ -66,8 +66,8 @@ def blocks(n: int, chunk: int | None):
 def geometry(robot, masses, inertias):
     """The robot as flat arrays for the kernels (both backends).
 
-    Returns (parent (nh,) int64, hv (nh, 5, 3) float64 — rows s_c, C_cj, C_pj, f, h of each
-    hinge (body frames; the ground's in world) —, hs (nh, 2) — |C_cj|², |C_pj|² —, m (nb,) kg,
+    Returns (parent (nh,) int64, hv (nh, 6, 3) float64 — rows s_c, C_cj, C_pj, f, h, s_p of
+    each hinge (body frames; the ground's in world) —, hs (nh, 2) — |C_cj|², |C_pj|² —, m (nb,) kg,
     J (nb, 3) kg·m², g (3,) m/s², kid_ptr (nb + 1,) and kid (nh,) int64: the children of body b
     are kid[kid_ptr[b]:kid_ptr[b + 1]], in increasing order).
     """
@@ -75,8 +75,9 @@ def geometry(robot, masses, inertias):
     nb = robot.n_bodies
     parent = np.array([j.parent_index for j in joints], dtype=np.int64)
     hv = np.array(
-        [[j.axis_child, j.point_child, j.point_parent, j.f, j.h] for j in joints], dtype=float
-    ).reshape(len(joints), 5, 3)
+        [[j.axis_child, j.point_child, j.point_parent, j.f, j.h, j.axis_parent] for j in joints],
+        dtype=float,
+    ).reshape(len(joints), 6, 3)
     hs = np.einsum("jk,jk->j", hv[:, 1:3].reshape(-1, 3), hv[:, 1:3].reshape(-1, 3))
     hs = hs.reshape(len(joints), 2)
     kids = [robot.children(b) for b in range(nb)]
@@ -135,11 +136,11 @@ def rates(L, omega_b, omegadot_b, chunk=None):
         for b in range(nb):
             lb = (Lb[b, 0], Lb[b, 1], Lb[b, 2], Lb[b, 3])
             ld = body_kernels.gt_times(*lb, w[b, 0], w[b, 1], w[b, 2])
-            ldd = body_kernels.gt_times(*lb, d[b, 0], d[b, 1], d[b, 2])
-            q = 0.25 * (w[b, 0] * w[b, 0] + w[b, 1] * w[b, 1] + w[b, 2] * w[b, 2])
+            ww = w[b, 0] * w[b, 0] + w[b, 1] * w[b, 1] + w[b, 2] * w[b, 2]
+            ldd = body_kernels.quaternion_acceleration(*lb, ww, d[b, 0], d[b, 1], d[b, 2])
             for k in range(4):
                 ldm[b, k, i0:i1] = 0.5 * ld[k]
-                lddm[b, k, i0:i1] = 0.5 * ldd[k] - q * lb[k]
+                lddm[b, k, i0:i1] = ldd[k]
     return Ld, Ldd
 
 
@@ -204,3 +205,38 @@ def dot_form(geo, L, omega, omegadot, acc, moment, *, rank_rtol, gnorm, want_qdd
             )  # fmt: skip
     outs = (lam.T, np.moveaxis(mom, -1, 0), res, smin, rank_def, close, dres, drel)
     return dict(zip(dot_kernel.OUTPUTS, outs + (None if qdd is None else qdd.T,), strict=True))
+
+
+# ---------------------------------------------------------------------------------------
+# the data rows of check (SPEC §6, data check)
+# ---------------------------------------------------------------------------------------
+def data_rows(geo, L, omega, omegadot, acc, *, paper=False, term_scale=False, chunk=None):
+    """Φ_q·q̈ − ζ of every hinge row at every sample (``dot_form.data_rows``; the ``dot``
+    or, with ``paper``, the ``paper`` rotation rows), without the dense Φ_q.
+
+    geo : :func:`geometry`; L (n, nb, 4) unit Λ; omega, omegadot, acc (n, nb, 3) world.
+    Returns a dict: rows (n, 6·nh) (row 6 of each hinge, the normalization, is 0), scale
+    (n, 6·nh) the sum of the magnitudes of each row's terms |Φ_q|·|q̈| + |ζ| (with
+    ``term_scale``; else None), fro ‖Φ_q‖_F, zeta ‖ζ‖, dres ‖Φ_q·q̈ − ζ‖ and drel (n,), that
+    over ‖Φ_q‖_F·‖q̈‖ + ‖ζ‖; arrays in component-major memory.  The values do not depend on
+    ``chunk`` (per-sample arithmetic only)."""
+    parent, hv, hs, m, J, g, kid_ptr, kid = geo
+    n, nb = L.shape[:2]
+    nh = parent.shape[0]
+    rows = np.empty((6 * nh, n))
+    scale = np.empty((6 * nh, n)) if term_scale else None
+    fro, zn, dres, drel = (np.empty(n) for _ in range(4))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i0, i1 in blocks(n, chunk):
+            if i1 <= i0:
+                continue
+            dot_kernel.data_rows_samples(
+                0, 1, parent, hv, hs,
+                block(L, i0, i1)[None], block(omega, i0, i1)[None],
+                block(omegadot, i0, i1)[None], block(acc, i0, i1)[None],
+                bool(paper), bool(term_scale), work_arrays(nb, nh, object),
+                rows[None, :, i0:i1], None if scale is None else scale[None, :, i0:i1],
+                fro[None, i0:i1], zn[None, i0:i1], dres[None, i0:i1], drel[None, i0:i1],
+            )  # fmt: skip
+    outs = (rows.T, None if scale is None else scale.T, fro, zn, dres, drel)
+    return dict(zip(dot_kernel.DATA_ROWS_OUTPUTS, outs, strict=True))

@@ -105,12 +105,13 @@ def test_hinge_rows_equal_the_dense_rows(form):
     S = np.einsum("nij,nj->ni", np.abs(P), np.abs(q)) + np.abs(z)
     R = np.einsum("nij,nj->ni", P, q) - z
     for block in (None, 1, 5):
-        r, scale, fro, znorm = residuals._hinge_rows(robot, st, form, block)
+        r, scale, fro, znorm, (a, rel) = residuals._hinge_rows(robot, st, form, block)
         np.testing.assert_allclose(r, R, rtol=0, atol=1e-14 * S.max())
-        np.testing.assert_allclose(scale, S, rtol=1e-14, atol=0)
+        # the kernel's sums of terms (from ω, ω̇; ω(i) = Aᵀ(A·ω(i)) here) against the dense
+        # ones: sums of |products|, equal to a few tens of ulps
+        np.testing.assert_allclose(scale, S, rtol=1e-13, atol=0)
         np.testing.assert_allclose(fro, np.linalg.norm(P, axis=(1, 2)), rtol=1e-14)
         np.testing.assert_allclose(znorm, np.linalg.norm(z, axis=1), rtol=1e-14)
-    a, rel = residuals._data_check(r, fro, znorm, st)
     dc = data_check(robot, st, form)
     np.testing.assert_allclose(a, dc.abs_residual, rtol=1e-11)
     np.testing.assert_allclose(rel, dc.rel_residual, rtol=1e-11)
