@@ -192,6 +192,17 @@ def generalized_mass(pi: np.ndarray, L: np.ndarray, A: np.ndarray | None = None)
 # ---------------------------------------------------------------------------------------
 # applied loads
 # ---------------------------------------------------------------------------------------
+def _load(loads, name: str, n: int) -> np.ndarray:
+    """The load of element ``name``: FX..TZ (n, 6), or a ValueError naming its shape."""
+    w = np.asarray(loads[name], dtype=float)
+    if w.shape != (n, 6):
+        raise ValueError(
+            f"the load of {name!r} has shape {w.shape}; expected ({n}, 6): "
+            "FX FY FZ TX TY TZ per sample"
+        )
+    return w
+
+
 def applied_wrenches(mech, state: MechanismState, elements, loads) -> np.ndarray:
     """Σ_e s_e·(F_e; T_e + (p_e − r_k) × F_e) per part, shape (n, n_parts, 6), world,
     about each part's reference point (gravity not included).
@@ -204,12 +215,7 @@ def applied_wrenches(mech, state: MechanismState, elements, loads) -> np.ndarray
     n = state.n_samples
     out = np.zeros((n, len(mech.parts), 6))
     for el in elements:
-        w = np.asarray(loads[el.name], dtype=float)
-        if w.shape != (n, 6):
-            raise ValueError(
-                f"the load of {el.name!r} has shape {w.shape}; expected ({n}, 6): "
-                "FX FY FZ TX TY TZ per sample"
-            )
+        w = _load(loads, el.name, n)
         F, T = w[:, :3], w[:, 3:]
         mi = mech.marker(el.i_marker)
         ip = mech.part_index(mi.part) if mi.part != GROUND else -1
@@ -348,13 +354,7 @@ def forward(
             f"the state has {state.r.shape[1]} parts; mechanism {mech.name!r} has {len(mech.parts)}"
         )
     for el in applied:
-        w = np.asarray(loads[el.name], dtype=float)
-        if w.shape != (n, 6):
-            raise ValueError(
-                f"the load of {el.name!r} has shape {w.shape}; expected ({n}, 6): "
-                "FX FY FZ TX TY TZ per sample"
-            )
-        if not np.all(np.isfinite(w)):
+        if not np.all(np.isfinite(_load(loads, el.name, n))):
             raise ValueError(f"the load of {el.name!r} has a NaN or infinite value")
     loads = {k: np.asarray(v, dtype=float) for k, v in loads.items()}
     asm = Assembly(mech, joints=[make_joint(mech, s) for s in mech.joints if s.name not in drop])
