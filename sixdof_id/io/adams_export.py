@@ -85,8 +85,8 @@ class ExportResult:
 
     name : the result-set name (``PART_B1_XFORM``, ``JOINT_O1``).  entity : the modelling
     element (``PART_B1``).  ent_type : XRF ``entType`` (``Part``, ``Joint``,
-    ``Single_Component_Force``, ``Joint_Motion``).  components : (COMPONENT, kind, values
-    (n,) in the file's units).
+    ``Single_Component_Force``, ``Motion``: as real Adams writes them).  components :
+    (COMPONENT, kind, values (n,) in the file's units).
     """
 
     name: str
@@ -295,7 +295,7 @@ def export_results(
             ent_type = (
                 "Joint"
                 if k == 0
-                else ("Joint_Motion" if upper.startswith("MOTION") else "Single_Component_Force")
+                else ("Motion" if upper.startswith("MOTION") else "Single_Component_Force")
             )
             res = ExportResult(source.result, source.result, ent_type)
             for m, comp in enumerate(("FX", "FY", "FZ")):
@@ -434,7 +434,7 @@ def _spreadsheet_text(ex: _Export) -> str:
         "",
         '" Result ID"\t"Result Type"\t"I Marker ID"\t"J Marker ID"\t"Result Title"',
     ]
-    kinds = {"Part": "Part", "Joint": "Joint", "Joint_Motion": "Motion"}
+    kinds = {"Part": "Part", "Joint": "Joint", "Motion": "Motion"}
     for res in results:
         kind = kinds.get(res.ent_type, "Sforce")
         marker = "(N/A)" if kind == "Part" else f"{res.name}.I"
