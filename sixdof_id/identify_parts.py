@@ -46,6 +46,8 @@ FULL_NAMES = ("m", "cx", "cy", "cz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz", "
 NULL_RTOL = 1e-9
 #: a quantity is not identifiable when this share of its scaled gradient is in the null space
 NULL_SHARE = 1e-6
+#: a true value within this share of its part's scale of zero is zero (``_true_values``)
+TRUE_ROUNDOFF = 1e-12
 #: index of Ixx, Iyy, Izz, Ixy, Ixz, Iyz in π (Pinocchio order m, h, Ixx, Ixy, Iyy, Ixz, Iyz, Izz)
 _PI_INDEX = {"Ixx": 4, "Ixy": 5, "Iyy": 6, "Ixz": 7, "Iyz": 8, "Izz": 9}
 _I_ORDER = ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
@@ -211,19 +213,31 @@ def _record(body, name, est, true, std, ok, reason) -> dict:
     )
 
 
-def _true_values(true: np.ndarray | None) -> dict:
+def _true_values(true: np.ndarray | None, size: float) -> dict:
+    """The config's true values by :data:`FULL_NAMES`, from π in the part frame.
+
+    A centroid coordinate within ``TRUE_ROUNDOFF``·size of zero, and an inertia entry within
+    ``TRUE_ROUNDOFF``·(largest principal moment) of zero, is written as 0: it is the
+    round-off of the frame change from the ``.adm`` (5.6e-17 m for a centroid on a part's
+    axis), and a relative error against it would be a large number that means nothing.
+    """
     out = dict.fromkeys(FULL_NAMES)
     if true is None:
         return out
     m, c, Ic = inertia_from_parameters(true)
+    lam = np.linalg.eigvalsh(0.5 * (Ic + Ic.T))
+
+    def snap(v, scale):
+        return 0.0 if not np.isfinite(v) or abs(v) <= TRUE_ROUNDOFF * scale else float(v)
+
     out["m"] = float(m)
     for k, n in enumerate(("cx", "cy", "cz")):
-        out[n] = float(c[k]) if np.isfinite(c[k]) else 0.0
+        out[n] = snap(c[k], size)
+    big = float(np.max(np.abs(lam))) if np.all(np.isfinite(lam)) else 0.0
     for n in _I_ORDER:
-        out[n] = float(Ic[_I_IJ[n]])
-    lam = np.linalg.eigvalsh(0.5 * (Ic + Ic.T))
+        out[n] = snap(Ic[_I_IJ[n]], big)
     for k, n in enumerate(("I1", "I2", "I3")):
-        out[n] = float(lam[k])
+        out[n] = snap(lam[k], big)
     return out
 
 
@@ -237,7 +251,7 @@ def fit_part(pd: PartData) -> PartFit:
     rows = np.array([1.0, 1.0, 1.0, 1.0 / L, 1.0 / L, 1.0 / L])
     Ys = (Y * rows[None, :, None] * D[None, None, :]).reshape(6 * n, 10)
     bs = (w * rows[None, :]).reshape(6 * n)
-    truth = _true_values(pd.true)
+    truth = _true_values(pd.true, L)
     wrench_rms = float(np.sqrt(np.mean(bs**2))) if bs.size else 0.0
     common = dict(
         name=pd.name,

@@ -328,6 +328,28 @@ def test_pendulum_in_mm(tmp_path):
         assert f[("PART_2", p)]["identifiable"], p
     assert abs(f[("PART_3", "Izz")]["rel_error"]) < 1e-9
     assert abs(f[("PART_3", "cy")]["rel_error"]) < 1e-9
+    # the .adm centroids lie on the part axes: their frame change leaves ~1e-17 m, which is
+    # reported as the true 0, with no relative error (it would be ~1e1 against round-off)
+    for p in ("cx", "cy"):
+        assert f[("PART_2", p)]["true"] == 0.0 and f[("PART_2", p)]["rel_error"] is None
+
+
+def test_true_values_at_round_off_are_zero():
+    """``_true_values`` writes a centroid coordinate within 1e-12·size, and an inertia entry
+    within 1e-12·(largest principal moment), of zero as 0; larger ones are kept exactly."""
+    from sixdof_id.identify_parts import TRUE_ROUNDOFF, _true_values
+    from sixdof_id.regressor import parameters_from_inertia
+
+    size = 0.3
+    Ic = np.array([[2.0, 3e-13, 1e-9], [3e-13, 3.0, 0.0], [1e-9, 0.0, 4.0]])
+    c = np.array([5.6e-17, 1e-9, 0.2])
+    t = _true_values(parameters_from_inertia(1.5, c, Ic), size)
+    assert TRUE_ROUNDOFF * size < 1e-9 and TRUE_ROUNDOFF * 4.0 > 3e-13
+    assert t["cx"] == 0.0 and t["Ixy"] == 0.0 and t["Iyz"] == 0.0
+    assert t["cy"] == pytest.approx(1e-9, rel=1e-6) and t["cz"] == pytest.approx(0.2)
+    assert t["Ixz"] == pytest.approx(1e-9, rel=1e-5) and t["m"] == 1.5
+    assert [t[k] for k in ("I1", "I2", "I3")] == pytest.approx([2.0, 3.0, 4.0])
+    assert _true_values(None, size) == dict.fromkeys(FULL_NAMES)
 
 
 @needs_adams
