@@ -58,6 +58,19 @@ def hinge(name, parent, child, axis, child_axis, **points) -> dict:
             "child_axis": child_axis, **points}  # fmt: skip
 
 
+def pin_inertia(pin, rng, mass, com, principal):
+    """A Pinocchio inertia of ``mass`` (kg) at ``com`` (m, joint frame) whose principal
+    moments ``principal`` (kg·m²) lie along axes drawn at random from ``rng`` (products of
+    inertia in every entry)."""
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return pin.Inertia(mass, np.asarray(com, float), Q @ np.diag(principal) @ Q.T)
+
+
+def pin_place(pin, rpy, xyz):
+    """A Pinocchio placement from roll-pitch-yaw angles (rad) and a translation (m)."""
+    return pin.SE3(pin.rpy.rpyToMatrix(np.asarray(rpy, float)), np.asarray(xyz, float))
+
+
 def branch_robot_dict() -> dict:
     """A non-paper robot: a tree with a branch, J22 ≠ J33, lengths unlike the paper's.
 

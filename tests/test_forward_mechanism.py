@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import H1, make_case
+from conftest import H1, make_case, pin_inertia, pin_place
 from four_bar import D_X, LA, LB, LC, four_bar_points
 
 from sixdof_id import forward as fw
@@ -600,11 +600,10 @@ def _pinocchio_case(n=20, seed=3):
     model = pin.Model()
 
     def inertia(mass, com, principal):
-        Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        return pin.Inertia(mass, np.asarray(com, float), Q @ np.diag(principal) @ Q.T)
+        return pin_inertia(pin, rng, mass, com, principal)
 
     def place(rpy, xyz):
-        return pin.SE3(pin.rpy.rpyToMatrix(np.asarray(rpy, float)), np.asarray(xyz, float))
+        return pin_place(pin, rpy, xyz)
 
     axis = unit(np.array([0.3, -0.5, 0.8]))
     spec = [

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
+from conftest import pin_inertia, pin_place
 
 from sixdof_id.cli import main
 from sixdof_id.identify_parts import (
@@ -111,11 +112,10 @@ def _pinocchio_tree():
     model = pin.Model()
 
     def inertia(mass, com, principal):
-        Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        return pin.Inertia(mass, np.asarray(com, float), Q @ np.diag(principal) @ Q.T)
+        return pin_inertia(pin, rng, mass, com, principal)
 
     def place(rpy, xyz):
-        return pin.SE3(pin.rpy.rpyToMatrix(np.asarray(rpy, float)), np.asarray(xyz, float))
+        return pin_place(pin, rpy, xyz)
 
     axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
     spec = [
