@@ -734,7 +734,7 @@ def generate(robot: Robot, motion: Motion, duration: float = 2.0, rate: float = 
             f"{_gib(MEMORY_BUDGET_BYTES)} memory budget of a record generated in one piece; "
             "use generate_chunks (simulate streams it to the CSV)"
         )
-    return _generate(robot, motion, sample_times(duration, rate), duration, rate)
+    return _generate(robot, motion, sample_times(duration, rate), f"{duration:g} s at {rate:g} Hz")
 
 
 def generate_chunks(
@@ -751,10 +751,11 @@ def generate_chunks(
         raise ValueError(f"Expected a positive number of rows per chunk, got {chunk_rows!r}")
     n = estimate_size(robot.n_bodies, duration, rate).n_samples
     rate = float(rate)
+    when = f"{duration:g} s at {rate:g} Hz"
     last = None
     for i0 in range(0, n, chunk_rows):
         t = np.arange(i0, min(n, i0 + chunk_rows)) / rate
-        chunk = _generate(robot, motion, t, duration, rate)
+        chunk = _generate(robot, motion, t, when)
         if last is not None:
             flip = np.einsum("bi,bi->b", chunk.quaternion[0], last) < 0.0
             if flip.any():
@@ -763,7 +764,8 @@ def generate_chunks(
         yield chunk
 
 
-def _generate(robot: Robot, motion: Motion, time: np.ndarray, duration, rate) -> Samples:
+def _generate(robot: Robot, motion: Motion, time: np.ndarray, when: str) -> Samples:
+    """The samples of ``motion`` at ``time`` (s, (n,)); ``when`` ends the note (the times)."""
     if motion.n_joints != robot.n_bodies:
         raise ValueError(
             f"motion {motion.name!r} drives {motion.n_joints} hinges but robot "
@@ -782,7 +784,7 @@ def _generate(robot: Robot, motion: Motion, time: np.ndarray, duration, rate) ->
         omega=kin["omega"],
         omegadot=kin["omegadot"],
         source=f"simulate({robot.name}, {motion.name})",
-        notes=[f"simulated: {motion.describe()}; {duration:g} s at {rate:g} Hz"],
+        notes=[f"simulated: {motion.describe()}; {when}"],
     )
 
 
@@ -790,9 +792,8 @@ def samples_at(robot: Robot, motion: Motion, time) -> Samples:
     """Consistent measured data of ``motion`` on ``robot`` at the given times (s, (n,)),
     e.g. random ones: the joint kinematics and the Newton–Euler hinge loads of
     :func:`generate`, without its uniform grid."""
-    samples = _generate(robot, motion, np.asarray(time, dtype=float), 0.0, 0.0)
-    samples.notes = [f"simulated: {motion.describe()}; at {samples.n_samples} given times"]
-    return samples
+    time = np.asarray(time, dtype=float)
+    return _generate(robot, motion, time, f"at {len(time)} given times")
 
 
 def write_wide_csv(samples: Samples, path) -> None:
