@@ -51,7 +51,7 @@ from .joints.assembly import (
     make_joint,
 )
 from .joints.base import COORDS_PER_PART, REGISTRY
-from .quaternion import skew
+from .quaternion import rotation_from_quaternion, skew
 from .regressor import inertia_matrix, parameters_from_inertia
 
 #: memory for the dense systems of one block of samples (bytes); the solve goes block by
@@ -168,8 +168,6 @@ def velocity_terms(pi: np.ndarray, A: np.ndarray, omega: np.ndarray) -> np.ndarr
 
 def _psi_blocks(pi: np.ndarray, L: np.ndarray, A: np.ndarray | None = None) -> np.ndarray:
     """B_kᵀ·M_x,k·B_k per part, shape (n, n_parts, 7, 7)."""
-    from .quaternion import rotation_from_quaternion
-
     A = rotation_from_quaternion(L) if A is None else A
     B = velocity_map(L)  # (n, np, 6, 7)
     return np.swapaxes(B, -1, -2) @ spatial_inertia(np.asarray(pi)[None], A) @ B
@@ -353,10 +351,10 @@ def forward(
         raise ValueError(
             f"the state has {state.r.shape[1]} parts; mechanism {mech.name!r} has {len(mech.parts)}"
         )
-    for el in applied:
-        if not np.all(np.isfinite(_load(loads, el.name, n))):
-            raise ValueError(f"the load of {el.name!r} has a NaN or infinite value")
-    loads = {k: np.asarray(v, dtype=float) for k, v in loads.items()}
+    loads = {el.name: _load(loads, el.name, n) for el in applied}
+    for name, w in loads.items():
+        if not np.all(np.isfinite(w)):
+            raise ValueError(f"the load of {name!r} has a NaN or infinite value")
     asm = Assembly(mech, joints=[make_joint(mech, s) for s in mech.joints if s.name not in drop])
     pis = part_parameters(mech, pi)
     nq, m = asm.n_coords, asm.n_rows
@@ -444,7 +442,8 @@ def forward_adams(mech, table, *, drop=(), pi=None, rows=None, tol: float = RANK
     from .joints.check import state_from_adams
 
     state = state_from_adams(mech, table, rows)
-    names = [j.name for j in mech.joints if j.name in set(drop)] + [f.name for f in mech.forces]
+    dropped = set(drop)
+    names = [j.name for j in mech.joints if j.name in dropped] + [f.name for f in mech.forces]
     loads = adams_loads(mech, table, names, rows)
     return forward(mech, state, loads, pi=pi, drop=drop, tol=tol), state
 

@@ -241,14 +241,24 @@ def _true_values(true: np.ndarray | None, size: float) -> dict:
     return out
 
 
+def part_scales(size) -> tuple[float, np.ndarray, np.ndarray]:
+    """(L, rows, D) of a part of size ``size`` (m; 1 where it is not a positive number):
+    the wrench rows (f; n_o/L), shape (6,), and the columns D = (1, L, L, L, L², …), shape
+    (10,), so that π = D·θ and every scaled quantity is in N or kg."""
+    L = float(size) if size and np.isfinite(size) and size > 0 else 1.0
+    return (
+        L,
+        np.array([1.0, 1.0, 1.0, 1.0 / L, 1.0 / L, 1.0 / L]),
+        np.array([1.0, L, L, L] + [L * L] * 6),
+    )
+
+
 def fit_part(pd: PartData) -> PartFit:
     """Fit the ten parameters of one part (see the module docstring)."""
     n = len(pd.acc)
     Y = body_regressor_world(pd.A, pd.omega, pd.omegadot, pd.acc)  # (n, 6, 10)
     w = np.concatenate([pd.force, pd.moment], axis=1)  # (n, 6)
-    L = float(pd.size) if pd.size and np.isfinite(pd.size) and pd.size > 0 else 1.0
-    D = np.array([1.0, L, L, L] + [L * L] * 6)
-    rows = np.array([1.0, 1.0, 1.0, 1.0 / L, 1.0 / L, 1.0 / L])
+    L, rows, D = part_scales(pd.size)
     Ys = (Y * rows[None, :, None] * D[None, None, :]).reshape(6 * n, 10)
     bs = (w * rows[None, :]).reshape(6 * n)
     truth = _true_values(pd.true, L)

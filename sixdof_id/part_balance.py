@@ -38,6 +38,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .identify_parts import WRENCH_COMPONENTS, part_data_from_adams, part_scales
+from .quaternion import skew
 from .regressor import body_regressor_world, inertia_from_parameters
 
 #: relative tolerance of the per-part balance.  Measured with the .adm values on the shared
@@ -47,11 +49,6 @@ _COMPONENTS = ("fx", "fy", "fz", "nx", "ny", "nz")
 NO_TRUE_VALUES = "no true values (mass, cm and inertia) in the config"
 
 
-def _rows_scale(size: float) -> tuple[float, np.ndarray]:
-    L = float(size) if size and np.isfinite(size) and size > 0 else 1.0
-    return L, np.array([1.0, 1.0, 1.0, 1.0 / L, 1.0 / L, 1.0 / L])
-
-
 def _lsq(cols: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Least squares r ≈ cols·x; cols (n, 6, k), r (n, 6).  Returns (x, r − cols·x)."""
     M = cols.reshape(-1, cols.shape[-1])
@@ -59,8 +56,10 @@ def _lsq(cols: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x, r - (M @ x).reshape(r.shape)
 
 
-def _candidates(p, r, rows, g, unused, pi):
-    """Every candidate fix of a failing part: (kind, name, parameters, residual after)."""
+def _candidates(p, r, rows, D, Y, g, unused, pi):
+    """Every candidate fix of a failing part: (kind, name, parameters, residual after).
+
+    rows, D : ``identify_parts.part_scales``; Y : the part's regressor (n, 6, 10)."""
     A = p.A
     n = len(r)
     out = []
@@ -75,24 +74,16 @@ def _candidates(p, r, rows, g, unused, pi):
         x, after = _lsq(G[..., None], r)
         out.append(("gravity", None, float(x[0]), after))
     for label, wu in unused.items():
-        F = wu[:, 0:3]
         if not np.any(wu):
             continue
         cols = np.zeros((n, 6, 4))
         cols[:, :, 0] = wu
         # (A·β) × F = −F × (A·β) = −[F]× A β
-        Fx = np.zeros((n, 3, 3))
-        Fx[:, 0, 1], Fx[:, 0, 2] = -F[:, 2], F[:, 1]
-        Fx[:, 1, 0], Fx[:, 1, 2] = F[:, 2], -F[:, 0]
-        Fx[:, 2, 0], Fx[:, 2, 1] = -F[:, 1], F[:, 0]
-        cols[:, 3:6, 1:4] = -Fx @ A
+        cols[:, 3:6, 1:4] = -skew(wu[:, 0:3]) @ A
         cols *= rows[None, :, None]
         x, after = _lsq(cols, r)
         out.append(("unused", label, float(x[0]), after))
-    Y = body_regressor_world(A, p.omega, p.omegadot, p.acc) * rows[None, :, None]
-    L = 1.0 / rows[3]
-    D = np.array([1.0, L, L, L] + [L * L] * 6)
-    x, after = _lsq(Y * D, r)
+    x, after = _lsq(Y * rows[None, :, None] * D, r)
     out.append(("true_values", None, D * x, after))
     return out
 
@@ -164,7 +155,7 @@ def part_balance(parts, time, gravity, unused=None, rtol: float = NE_CHECK_RTOL)
             skipped.append(p.name)
             continue
         pi = np.asarray(p.true, float)
-        L, rows = _rows_scale(p.size)
+        L, rows, D = part_scales(p.size)
         Y = body_regressor_world(p.A, p.omega, p.omegadot, p.acc)
         inertial = (Y @ pi) * rows
         w = np.concatenate([p.force, p.moment], axis=1) * rows
@@ -194,7 +185,7 @@ def part_balance(parts, time, gravity, unused=None, rtol: float = NE_CHECK_RTOL)
         failing.append(p.name)
         rr = float(np.sum(r**2))
         scored = []
-        for kind, what, param, after in _candidates(p, r, rows, g, unused, pi):
+        for kind, what, param, after in _candidates(p, r, rows, D, Y, g, unused, pi):
             a_rel = float(np.max(np.linalg.norm(after, axis=1)) / W)
             share = 1.0 - float(np.sum(after**2)) / rr if rr > 0 else 0.0
             scored.append((kind, what, param, a_rel, share))
@@ -258,8 +249,6 @@ def part_balance(parts, time, gravity, unused=None, rtol: float = NE_CHECK_RTOL)
 def unused_element_results(table, used: set, rows=None) -> dict[str, np.ndarray]:
     """FX..TZ of every result set of ``table`` that has all six wrench components and that
     no config element reads (``used``), shape (n, 6) each, SI, ground axes."""
-    from .identify_parts import WRENCH_COMPONENTS
-
     frame = table.frame if rows is None else table.frame.iloc[rows]
     labels = sorted({c.rsplit(".", 1)[0] for c in frame.columns if c != "time"})
     out = {}
@@ -274,8 +263,6 @@ def unused_element_results(table, used: set, rows=None) -> dict[str, np.ndarray]
 
 def check_parts_adams(mech, table, rows=None, rtol: float = NE_CHECK_RTOL) -> dict:
     """:func:`part_balance` of a mechanism on an Adams results table; adds ``notes``."""
-    from .identify_parts import part_data_from_adams
-
     used: set = set()
     parts, notes = part_data_from_adams(mech, table, rows, keep_elements=True, used=used)
     time = table.time if rows is None else np.asarray(table.time)[rows]
