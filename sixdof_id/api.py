@@ -127,31 +127,35 @@ def solve(robot, samples, *, params=None, method=None, form="dot", engine=DEFAUL
     'full' (the ten parameters of every body, as ``solve --params full``; the only choice
     for a Mechanism).  method : 'paper' or 'lsq' (default 'paper' for one sample, 'lsq'
     for several).  form : 'dot' or 'paper' (SPEC §4).  engine : 'fast' (linear-time tree
-    sweeps, the default, as in the CLI) or 'dense' (the 78×78 reference).  Returns a
+    sweeps, the default, as in the CLI) or 'dense' (the 78×78 reference); method, form,
+    engine and the options of ``solve.solve`` serve 'principal' (with 'full' the first
+    three are checked and unused, and options are a TypeError).  Returns a
     :class:`~sixdof_id.solve.SolveResult` (``to_dict()`` is the JSON contract of
     INTERFACES); with 'full', a :class:`~sixdof_id.identify_parts.PartsResult`.
     """
     if params is not None:
         _choice("params", params, ("principal", "full"))
-    if _is_mechanism(robot):
+    mechanism = _is_mechanism(robot)
+    if mechanism:
         if params == "principal":
             raise ValueError("Expected `params` 'full' for a Mechanism, got 'principal'")
         _check_table(samples)
-        if kw:
-            raise TypeError(f"Expected no options with a Mechanism, got {', '.join(sorted(kw))}")
-        from .identify_parts import solve_full_table
-
-        return solve_full_table(robot, samples)
-    check_samples(robot, samples)
-    if params == "full":
-        from .identify_parts import identify_parts, part_data_from_robot
-
-        parts = part_data_from_robot(robot, samples)
-        return identify_parts(parts, samples.time, samples.source, list(samples.notes))
+    else:
+        check_samples(robot, samples)
     if method is not None:
         _choice("method", method, ("paper", "lsq"))
     _choice("form", form, FORMS)
     _choice("engine", engine, ENGINES)
+    if mechanism or params == "full":
+        if kw:
+            what = "a Mechanism" if mechanism else "`params` 'full'"
+            raise TypeError(f"Expected no options with {what}, got {', '.join(sorted(kw))}")
+        from .identify_parts import identify_parts, part_data_from_robot, solve_full_table
+
+        if mechanism:
+            return solve_full_table(robot, samples)
+        parts = part_data_from_robot(robot, samples)
+        return identify_parts(parts, samples.time, samples.source, list(samples.notes))
     from .solve import solve as _solve
 
     return _solve(robot, samples, method=method, form=form, engine=engine, **kw)
@@ -163,16 +167,19 @@ def check(robot, samples, *, form="dot", noise="auto"):
     form : 'dot' or 'paper'.  noise : 'auto' (noise-aware tolerances) or 'none'.  For a
     Mechanism (``samples`` its Adams results), the dict of ``sixdof-id check``: per-joint
     Φ = 0 and Φ_q·q̈ = ζ, the per-part Newton–Euler balance with the config's true values,
-    ``passed`` and ``message``.
+    ``passed`` and ``message`` (form and noise are checked and unused there).
     """
-    if _is_mechanism(robot):
+    mechanism = _is_mechanism(robot)
+    if mechanism:
         _check_table(samples)
+    else:
+        check_samples(robot, samples)
+    _choice("form", form, FORMS)
+    _choice("noise", noise, ("auto", "none"))
+    if mechanism:
         from .joints.check import check_mechanism_table
 
         return check_mechanism_table(robot, samples)
-    check_samples(robot, samples)
-    _choice("form", form, FORMS)
-    _choice("noise", noise, ("auto", "none"))
     from .checks import check_data
 
     return check_data(robot, samples, form=form, noise=noise)

@@ -153,6 +153,8 @@ def test_mechanism_through_the_public_api(tmp_path):
         sixdof_id.solve(mech, table, params="principal")
     with pytest.raises(ValueError, match="`params` to be one of"):
         sixdof_id.solve(mech, table, params="some")
+    with pytest.raises(ValueError, match="`form` to be one of"):
+        sixdof_id.check(mech, table, form="x")
 
 
 def test_robot_full_params_through_the_public_api(paper_case):
@@ -175,3 +177,8 @@ def test_robot_full_params_through_the_public_api(paper_case):
         for off in ("cx", "cy", "cz"):  # the body frames sit at the centroids
             assert abs(got[(b.name, off)]["estimate"]) < 1e-9
     assert compared == 4 * (len(paper_case.robot.bodies) - 1)
+    # with 'full' the options of the principal solve are not silently dropped
+    with pytest.raises(TypeError, match="no options with `params` 'full', got dof_factor"):
+        sixdof_id.solve(paper_case.robot, samples, params="full", dof_factor=2.0)
+    with pytest.raises(ValueError, match="`engine` to be one of"):
+        sixdof_id.solve(paper_case.robot, samples, params="full", engine="gpu")
