@@ -13,6 +13,8 @@ This module adds only the loops over samples and threads:
 
 * :func:`dot_form` — ``dot_form.dot_samples`` over every sample (λ sweep, residuals, rank,
   data check, closing elimination, hinge constraint moments);
+* :func:`data_rows` — ``dot_form.data_rows_samples`` over every sample (``check``'s hinge
+  rows Φ_q·q̈ − ζ, ``dot`` or ``paper``, with their optional term scale);
 * :func:`regressors` — the per-body regressors x, y, W, t of SPEC §6
   (``body.regression_rows``: ``wrench_balance``, ``euler_regressor``);
 * :func:`normal_statistics` — their per-body sums of products, without the regressor arrays.
