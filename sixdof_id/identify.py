@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import regression, regressor
+from . import regression
+from .kernels.body import euler_regressor
 from .quaternion import body_from_world, world_from_body
 
 METHODS = ("paper", "lsq")
@@ -46,21 +47,21 @@ class Regressors:
     t: np.ndarray
 
 
-#: columns of π = (m, m·c, I_o) that the paper's known-centroid selection keeps for
-#: θ = (m, J11, J22, J33) at c = 0 along the part axes
-_PRINCIPAL = regressor.selection_known_centroid(np.zeros(3))
-
-
 def inertia_regressor(omega_b: np.ndarray, omegadot_b: np.ndarray) -> np.ndarray:
     """W(ω(i), ω̇(i)) of SPEC §6, shape (..., 3, 3), so that W·J = J·ω̇ + ω × J·ω.
 
-    The paper's regressor is a column selection of the one (6, 10) body regressor
-    (STYLE §15): the moment rows of ``regressor.body_regressor(ω(i), ω̇(i), ·)`` about the
-    centroid times ``regressor.selection_known_centroid(0)``, columns J11, J22, J33.
+    The entries come from the one kernel ``kernels.body.euler_regressor`` (also compiled
+    for the fast path): the columns J11, J22, J33 of the moment rows of the (6, 10) body
+    regressor about the centroid (STYLE §15; ``regressor.body_regressor`` times
+    ``regressor.selection_known_centroid(0)``, tested), without building that (6, 10) map
+    at every sample and body.
     """
-    omega_b = np.asarray(omega_b, dtype=float)
-    Y = regressor.body_regressor(omega_b, omegadot_b, np.zeros(omega_b.shape))
-    return Y[..., 3:, :] @ _PRINCIPAL[:, 1:]
+    w = np.moveaxis(np.asarray(omega_b, dtype=float), -1, 0)
+    d = np.moveaxis(np.asarray(omegadot_b, dtype=float), -1, 0)
+    W = np.empty(w.shape[1:] + (3, 3))
+    for k, value in enumerate(euler_regressor(w, d)):
+        W[..., k // 3, k % 3] = value
+    return W
 
 
 def body_wrench_sums(
