@@ -410,6 +410,28 @@ def test_chunks_report_rows_from_the_file_start(tmp_path, robot, frame, engine):
         read_wide_csv(write(tmp_path, f), robot, engine=engine, chunksize=6)
 
 
+@pytest.mark.parametrize(
+    "engine, message",
+    [
+        ("pyarrow", r"data\.csv: data row 45, column 'B2\.WY': invalid value '\ufffd9\.5'"),
+        ("pandas", r"data\.csv: not UTF-8 text \(byte 0xe9, invalid continuation byte\)"),
+    ],
+)
+@pytest.mark.parametrize("row", [6, 44])  # in the header's read-ahead block, and past it
+def test_cell_not_utf8(tmp_path, robot, frame, engine, message, row):
+    """A latin-1 byte in a data cell: one sentence (pyarrow names the cell), no traceback."""
+    f = frame.astype({"B2.WY": object})
+    f.loc[row, "B2.WY"] = "X9.5"
+    path = write(tmp_path, f)
+    raw = path.read_bytes()
+    assert (raw.index(b"X9.5") > 8192) == (row == 44)
+    path.write_bytes(raw.replace(b"X9.5", b"\xe99.5"))
+    if row == 6:
+        message = r"data\.csv: not UTF-8 text \(byte 0xe9 near the start\)"
+    with pytest.raises(DataError, match=message):
+        read_wide_csv(path, robot, engine=engine)
+
+
 def test_iter_checks_the_file_when_called(tmp_path, robot):
     with pytest.raises(DataError, match=r"nope\.csv: file not found"):
         iter_wide_csv(tmp_path / "nope.csv", robot)

@@ -434,7 +434,12 @@ class _Input:
         try:
             with self.text() as fh:
                 row = next(csv.reader(fh), None)
-        except (UnicodeDecodeError, OSError, EOFError, csv.Error) as exc:
+        except UnicodeDecodeError as exc:  # in line 1 or in the block read ahead of it
+            raise DataError(
+                f"{self.label}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} near the "
+                "start); expected a UTF-8 comma-separated text file"
+            ) from None
+        except (OSError, EOFError, csv.Error) as exc:
             raise DataError(
                 f"{self.label}: cannot read the header line ({type(exc).__name__}); "
                 "expected a UTF-8 comma-separated text file"
@@ -531,6 +536,11 @@ def _column_parts(col) -> list[np.ndarray]:
         for c in chunks
         if len(c)
     ]
+
+
+def _decoded(cell: bytes | None) -> str | None:
+    """A cell's bytes as text, a byte that is not UTF-8 shown as U+FFFD."""
+    return None if cell is None else cell.decode("utf-8", errors="replace")
 
 
 def _first_bad_cells(series_list, names) -> tuple[int, str, str] | None:
@@ -678,13 +688,14 @@ class _WideReader:
         )
 
     def _pyarrow_diagnosis(self, exc) -> DataError:
-        """Re-read the needed columns as text to name the first bad cell."""
+        """Re-read the needed columns as text to name the first bad cell (read as bytes and
+        decoded with replacement, so that a cell that is not UTF-8 is named too)."""
         import pyarrow as pa
         import pyarrow.csv as pacsv
 
         convert = pacsv.ConvertOptions(
             include_columns=self.raw,
-            column_types={c: pa.string() for c in self.raw},
+            column_types={c: pa.binary() for c in self.raw},
             null_values=[""],
             strings_can_be_null=True,
             quoted_strings_can_be_null=True,
@@ -696,7 +707,7 @@ class _WideReader:
         )
         offset = 0
         for batch in reader:
-            series = [batch.column(i).to_pandas() for i in range(len(self.raw))]
+            series = [batch.column(i).to_pandas().map(_decoded) for i in range(len(self.raw))]
             bad = _first_bad_cells(series, self.needed)
             if bad is not None:
                 return self._cell_error(offset + bad[0], bad[1], bad[2])
@@ -759,9 +770,9 @@ class _WideReader:
         except pd.errors.EmptyDataError:
             raise DataError(self.input._empty_message()) from None
         except UnicodeDecodeError as exc:
-            raise DataError(
-                f"{self.label}: byte {exc.start} of a parser block is not UTF-8 "
-                f"({exc.reason}); expected a UTF-8 text CSV"
+            raise DataError(  # exc.start counts in the parser's block, not in the file
+                f"{self.label}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x}, "
+                f"{exc.reason}); expected a UTF-8 text CSV"
             ) from None
 
     def chunks(self, chunksize: int) -> Iterator[Samples]:
