@@ -222,6 +222,15 @@ def test_config_errors_name_the_key(tmp_path, edit, key):
         ("title\nPART/1, GROUND\nJOINT/1, REVOLUTE, I = 1, J = 2\n", "no such MARKER"),
         ("title\nPART/2, MASS = 1\n", "no PART with GROUND"),
         ("title\n, QP = 1\n", "continuation line"),
+        (
+            "title\nPART/1, GROUND\nMARKER/1, PART = 1, QP = 0, 1e400, 0\n",
+            "QP value '1e400' is not a finite number",
+        ),
+        (
+            "title\nPART/1, GROUND\nMARKER/1, PART = 1e400\n",
+            "PART = '1e400': expected a statement id",
+        ),
+        ("title\nPART/1, GROUND\nMARKER/1, PART = 1.5\n", "PART = '1.5': expected a statement"),
     ],
 )
 def test_bad_datasets_are_one_sentence(tmp_path, text, what):

@@ -573,6 +573,8 @@ class _Reader:
                 self.fail(st, f"{key} value {t!r} is not a number")
             deg = m.group(3) is not None
             v = float(t[:-1] if deg else t)
+            if not math.isfinite(v):  # 1e400: beyond double precision
+                self.fail(st, f"{key} value {t!r} is not a finite number")
             if deg and not angle:
                 self.fail(st, f"{key} value {t!r}: a 'D' (degrees) suffix on a non-angle")
             out.append(math.radians(v) if deg else v)
@@ -583,9 +585,12 @@ class _Reader:
         if raw is None:
             return None
         try:
-            return int(float(raw[0]))
+            v = float(raw[0])
         except ValueError:
+            v = math.nan
+        if not v.is_integer():  # 3.7 is no id (NaN and inf are not integers either)
             self.fail(st, f"{key} = {raw[0]!r}: expected a statement id (an integer)")
+        return int(v)
 
 
 def _units(r: _Reader, sts: list[Statement]) -> tuple[dict[str, str], dict[str, float]]:
