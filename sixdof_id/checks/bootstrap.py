@@ -179,7 +179,7 @@ def _check_magnitudes(samples) -> None:
         b = int(np.argmax(np.any(~np.isfinite(q) | (np.abs(q) > 2.0), axis=(0, 2))))
         raise DataError(
             f"{samples.source}: body {samples.body_names[b]!r}: quaternion components must be "
-            "finite and at most 1 in magnitude (unit quaternions)"
+            "finite and at most 2 in magnitude (a unit quaternion's are at most 1)"
         )
     bad = first_too_large(_columns(samples))
     if bad is not None:

@@ -68,16 +68,13 @@ def _check_quaternion_norm(samples, tol: Tolerances) -> tuple[CheckResult, np.nd
     dev = np.abs(nrm - 1.0)
     names = list(samples.body_names)
     lim = tol.vec("quaternion_norm", len(names))
-    failing_idx = [b for b in range(len(names)) if _nanmax(dev[:, b]) > lim[b]]
-    failing = [names[b] for b in failing_idx]
-    diag = []
-    for b in failing:
-        k = names.index(b)
-        diag.append(
-            f"{b} quaternion is not unit (norm {np.min(nrm[:, k]):.6g} to "
-            f"{np.max(nrm[:, k]):.6g}): the four {b}.quaternion columns are not a rotation "
-            "(wrong columns, scaled, or another angle convention)"
-        )
+    failing = [b for b in range(len(names)) if _nanmax(dev[:, b]) > lim[b]]
+    diag = [
+        f"{names[b]} quaternion is not unit (norm {np.min(nrm[:, b]):.6g} to "
+        f"{np.max(nrm[:, b]):.6g}): the four {names[b]}.quaternion columns are not a rotation "
+        "(wrong columns, scaled, or another angle convention)"
+        for b in failing
+    ]
     res = _verdict(
         "quaternion_norm",
         "quaternion norm, as given",
@@ -85,7 +82,7 @@ def _check_quaternion_norm(samples, tol: Tolerances) -> tuple[CheckResult, np.nd
         tol,
         names,
         dev,
-        failing_idx,
+        failing,
         diagnoses=diag,
     )
     safe = np.where(nrm[..., None] > 0, q / np.where(nrm[..., None] > 0, nrm[..., None], 1), q)
