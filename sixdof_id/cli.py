@@ -256,6 +256,26 @@ class _Group(click.Group):
     (``atomic.signals_raise``)."""
 
     _inputs: list[str] = []
+    #: the commands of other modules (name → module, attribute), imported at first use:
+    #: `sixdof-id solve` does not load them; ``--help`` does, to list them
+    LAZY = {
+        "batch": ("sixdof_id.cli_batch", "batch_command"),
+        "design": ("sixdof_id.cli_design", "design_command"),
+        "fit": ("sixdof_id.cli_fit", "fit_command"),
+        "import": ("sixdof_id.cli_import", "import_command"),
+    }
+
+    def list_commands(self, ctx):
+        return sorted({*self.commands, *self.LAZY})
+
+    def get_command(self, ctx, name):
+        if name not in self.commands:  # an unknown name loads them all, for click's
+            import importlib  # "Did you mean …?" among the commands
+
+            for lazy in [name] if name in self.LAZY else self.LAZY.keys() - self.commands:
+                module, attr = self.LAZY[lazy]
+                self.add_command(getattr(importlib.import_module(module), attr), lazy)
+        return self.commands.get(name)
 
     def _guarded(self, fn, *args, **kwargs):
         try:
@@ -750,11 +770,6 @@ def plot(config, data, output, times, form):
     for path in paths:
         click.echo(str(path))
 
-
-main.add_command(__import__("sixdof_id.cli_import", fromlist=["_"]).import_command)
-main.add_command(__import__("sixdof_id.cli_design", fromlist=["_"]).design_command)
-main.add_command(__import__("sixdof_id.cli_batch", fromlist=["_"]).batch_command)
-main.add_command(__import__("sixdof_id.cli_fit", fromlist=["_"]).fit_command)
 
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -44,7 +44,7 @@ def test_the_engine_default_is_one_for_library_api_and_cli():
     assert inspect.signature(solve.solve).parameters["engine"].default == options.DEFAULT_ENGINE
     assert SolveOptions().engine == options.DEFAULT_ENGINE
     for name in ("solve", "batch"):
-        engine = next(p for p in main.commands[name].params if p.name == "engine")
+        engine = next(p for p in main.get_command(None, name).params if p.name == "engine")
         assert engine.default == options.DEFAULT_ENGINE
         assert tuple(engine.type.choices) == options.ENGINES
 

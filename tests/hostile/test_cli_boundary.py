@@ -443,8 +443,9 @@ def _float_params(cmd, path=()):
             assert type(t) is not click.types.FloatParamType, (path, p.name)
             if isinstance(t, FiniteFloat):
                 yield (*path, cmd.name), p
-    for sub in getattr(cmd, "commands", {}).values():
-        yield from _float_params(sub, (*path, cmd.name))
+    if isinstance(cmd, click.Group):  # get_command: also the lazily imported subcommands
+        for name in cmd.list_commands(None):
+            yield from _float_params(cmd.get_command(None, name), (*path, cmd.name))
 
 
 def test_no_command_accepts_a_non_finite_float():
