@@ -52,11 +52,7 @@ def batch_command(config, data, output_dir, workers, scheduler, solve_args, fmt)
     solve_args.check_times()
     _load_robot(config)  # a bad config is one sentence before any work
     expect, rtol, atol = solve_args.expect, solve_args.rtol, solve_args.atol
-    reference = _read_expect(expect) if expect else None
-    if reference is not None:
-        from .report import compare_expected
-
-        _run(compare_expected, {"parameters": []}, {"parameters": []}, rtol, atol)
+    reference = _read_expect(expect) if expect else None  # --rtol/--atol: NON_NEGATIVE
     inputs = _run(bt.expand_inputs, data)
     out_dir = Path(output_dir)
     if out_dir.exists() and not out_dir.is_dir():
