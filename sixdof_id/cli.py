@@ -426,11 +426,17 @@ def solve(config, data, solve_args, fmt, output, params, series):
     to_file = bool(output) and output != "-"
     if to_file:
         check_output_path(output, protect)
+    options = solve_args.job_options()
     if params == "full" or not hasattr(robot, "bodies"):  # every part's ten parameters
         from .cli_import import solve_full_command
 
+        unused = [o for o, on in (("--noise/--filter", options.robust), ("--series", series)) if on]
+        if unused:  # refused, not silently dropped
+            where = ("a mechanism config (parts:), which identifies the ten parameters of "
+                     "every part" if not hasattr(robot, "bodies")
+                     else "--params full; use --params principal")  # fmt: skip
+            raise UserError(f"{' and '.join(unused)}: not available with {where}")
         return solve_full_command(robot, data, solve_args, fmt, output, protect, reference)
-    options = solve_args.job_options()
     if series:
         series_target = _series_option(series, protect + ([output] if to_file else []))
     keep_all = fmt == "json" or bool(series)

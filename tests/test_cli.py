@@ -217,6 +217,8 @@ def test_expect_round_trip_and_drift(tmp_path):
         (["solve", CONFIG, DATA, "--times", "abc"], "expected START:STOP:STEP"),
         (["solve", CONFIG, DATA, "--filter", "900"], "Nyquist"),
         (["solve", CONFIG, DATA, "--method", "paper", "--noise", "chain"], "use --method lsq"),
+        (["solve", CONFIG, DATA, "--params", "full", "--noise", "chain"], "--noise/--filter: not"),
+        (["solve", CONFIG, DATA, "--params", "full", "--series", "s.csv"], "--series: not avail"),
     ],
 )
 def test_user_errors_exit_2_without_traceback(args, message):
