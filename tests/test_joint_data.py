@@ -3,6 +3,7 @@ one-sentence errors, the data-chosen low-pass and differentiation, the check of 
 derivatives, and the exact conversion of the full-wrench body groups.  Seeded; tolerances
 stated per test."""
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -163,6 +164,38 @@ def test_npz_layout_errors(tmp_path):
     np.savez(path, times=np.arange(10.0), positions=q, torques=np.zeros((10, 2)))
     with pytest.raises(DataError, match="sample 5, joint 'slide'"):
         jd.read_joint_data(path, small_tree())
+
+
+@pytest.mark.parametrize(
+    "write, words",
+    [
+        (lambda p: p.write_bytes(b"not a zip"), r"not a \.npz file \(not a zip archive"),
+        (lambda p: p.write_bytes(_npy(np.zeros(3))), r"not a \.npz file"),  # an .npy
+        (lambda p: _npz(p, times=np.array(["a", "b", "c"])), r"array 'times': expected real"),
+        (lambda p: _npz(p, positions=np.zeros((3, 2)) + 1j), r"'positions': expected real"),
+        (lambda p: _npz(p, torques=np.zeros((3, 2), dtype=object)), r"'torques': expected real"),
+        (lambda p: _npz(p, times=np.array([0.0, 2.0, 1.0])), r"time 1\.0 does not increase"),
+    ],
+)
+def test_npz_content_errors_are_one_sentence(tmp_path, write, words):
+    path = tmp_path / "bad.npz"
+    write(path)
+    with pytest.raises(DataError, match=words) as info:
+        jd.read_joint_data(path, small_tree())
+    assert str(path) in str(info.value) and "\n" not in str(info.value)
+
+
+def _npy(array) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, array)
+    return buf.getvalue()
+
+
+def _npz(path, **arrays):
+    """A three-sample .npz for small_tree, with ``arrays`` replacing the valid ones."""
+    valid = {"times": np.arange(3.0), "positions": np.zeros((3, 2)), "torques": np.zeros((3, 2))}
+    with path.open("wb") as fh:
+        np.savez(fh, **{**valid, **arrays})
 
 
 @pytest.mark.pinocchio

@@ -201,8 +201,8 @@ def _numeric(src, header, series) -> np.ndarray:
     if not np.all(np.isfinite(vals)):
         k = int(np.argmax(~np.isfinite(vals)))
         raise DataError(
-            f"{src}: column {header!r}, data row {k + 1}: {vals[k]!r} is not a finite number; "
-            "remove or fill the missing samples"
+            f"{src}: column {header!r}, data row {k + 1}: {float(vals[k])!r} is not a finite "
+            "number; remove or fill the missing samples"
         )
     return vals
 
@@ -270,18 +270,34 @@ def _check_time(src: str, name: str, t: np.ndarray) -> None:
     if np.any(dt <= 0):
         k = int(np.argmax(dt <= 0))
         raise DataError(
-            f"{src}: {name}, data row {k + 2}: time {t[k + 1]!r} does not increase "
-            f"(previous {t[k]!r}); expected strictly increasing times in s"
+            f"{src}: {name}, data row {k + 2}: time {float(t[k + 1])!r} does not increase "
+            f"(previous {float(t[k])!r}); expected strictly increasing times in s"
         )
 
 
 NPZ_KEYS = {"time": "times", "q": "positions", "qd": "velocities", "qdd": "accelerations"}
 
 
+def _npz_floats(npz, src: str, name: str) -> np.ndarray:
+    """Array ``name`` of an open .npz as float64; DataError naming it where it holds no
+    real numbers (text, objects, complex values) or cannot be read."""
+    try:
+        a = npz[name]
+        if a.dtype.kind == "c":  # float() would drop the imaginary parts
+            raise TypeError(f"complex dtype {a.dtype}")
+        return np.asarray(a, dtype=float)
+    except Exception as exc:  # ValueError, TypeError, zipfile.BadZipFile, OSError
+        raise DataError(f"{src}: array {name!r}: expected real numbers ({exc})") from None
+
+
 def read_npz(path, tree) -> JointData:
     """FloBaRoID's ``.npz`` recording: ``times`` (n,), ``positions``, ``velocities``,
     ``accelerations``, ``torques`` (n, n_joints), SI, columns in the tree's joint order."""
+    import zipfile
+
     src = str(path)
+    if not zipfile.is_zipfile(path):  # np.load would read it as .npy or try a pickle
+        raise DataError(f"{src}: not a .npz file (not a zip archive of arrays)")
     try:
         npz = np.load(path, allow_pickle=False)
     except Exception as exc:  # zipfile.BadZipFile, ValueError, OSError
@@ -294,7 +310,7 @@ def read_npz(path, tree) -> JointData:
                     f"{src}: no array {k!r}; expected the keys times, positions, torques "
                     f"(and optionally velocities, accelerations), got {', '.join(sorted(keys))}"
                 )
-        t = np.asarray(npz["times"], dtype=float).reshape(-1)
+        t = _npz_floats(npz, src, "times").reshape(-1)
         arrays = {}
         nj = tree.n_joints
         for key, name in (
@@ -305,7 +321,7 @@ def read_npz(path, tree) -> JointData:
         ):
             if name not in keys:
                 continue
-            a = np.asarray(npz[name], dtype=float)
+            a = _npz_floats(npz, src, name)
             if a.shape != (len(t), nj):
                 raise DataError(
                     f"{src}: array {name!r} has shape {a.shape}; expected ({len(t)}, {nj}) "
@@ -315,7 +331,7 @@ def read_npz(path, tree) -> JointData:
                 r, c = np.argwhere(~np.isfinite(a))[0]
                 raise DataError(
                     f"{src}: array {name!r}, sample {r + 1}, joint {tree.joint_names[c]!r}: "
-                    f"{a[r, c]!r} is not a finite number"
+                    f"{float(a[r, c])!r} is not a finite number"
                 )
             arrays[key] = a
     if not np.all(np.isfinite(t)):
