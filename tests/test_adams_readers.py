@@ -424,6 +424,13 @@ def test_spreadsheet_errors(tmp_path):
     wide = write_spreadsheet(tmp_path / "wide.csv", ["0.0\t1\t2\t3", "0.5\t1\t2\t3\t4"])
     with pytest.raises(DataError, match=r"wide\.csv, line 6: 5 fields where the header has 4"):
         read_spreadsheet(wide)
+    back = write_spreadsheet(
+        tmp_path / "back.csv", ["0.0\t1\t2\t3", "0.5\t1\t2\t3", "0.25\t1\t2\t3"]
+    )
+    with pytest.raises(
+        DataError, match=r"back\.csv, line 7: time goes back from 0\.5 s to 0\.25 s"
+    ):
+        read_spreadsheet(back)
     plain = tmp_path / "plain.csv"
     plain.write_text("time,a\n0,1\n")
     with pytest.raises(DataError, match=r"plain\.csv: no line of column names"):

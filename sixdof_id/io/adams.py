@@ -210,7 +210,8 @@ def _strictly_increasing(
         k = int(back[0]) + 1
         raise _err(
             path,
-            f"time goes back from {time[k - 1]!r} s to {time[k]!r} s (several runs in one file?)",
+            f"time goes back from {float(time[k - 1])!r} s to {float(time[k])!r} s (several "
+            "runs in one file?)",
             lines[k] if lines else None,
         )
     same = np.flatnonzero(dt == 0)
@@ -1091,7 +1092,9 @@ def read_table_export(
     t = frame["time"].to_numpy()
     if len(t) > 1 and np.any(np.diff(t) <= 0):
         k = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
-        raise _err(path, f"time does not increase at {t[k]!r} s", data_at + k + 1 if same else None)
+        raise _err(
+            path, f"time does not increase at {float(t[k])!r} s", data_at + k + 1 if same else None
+        )
     return meta.table(
         frame.reset_index(drop=True),
         path,
