@@ -10,6 +10,7 @@ import numpy as np
 
 from ..io import DataError
 from ..io.resample import make_sign_continuous
+from ..io.units import first_too_large, too_large_message
 from ..samples import GROUPS
 from .residuals import _norm, _rate_floors_blocked
 from .results import CheckReport
@@ -165,8 +166,6 @@ def _columns(samples):
 def _check_magnitudes(samples) -> None:
     """The data boundary of the library call: every SI value finite and within
     MAX_SI_MAGNITUDE (:mod:`sixdof_id.io.units`), else DataError naming the column."""
-    from ..io.units import first_too_large, too_large_message
-
     for name, v, _ in _columns(samples):
         if not np.all(np.isfinite(v)):
             i = int(np.argmin(np.isfinite(v)))

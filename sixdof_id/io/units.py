@@ -569,7 +569,8 @@ def first_too_large(columns, limit: float = MAX_SI_MAGNITUDE):
 
 
 def too_large_message(raw: float, si: float, limit: float = MAX_SI_MAGNITUDE) -> str:
-    """'value 1e+308 exceeds 1e+15 in magnitude (in SI); …' for a DataError."""
+    """'value 1e+14 (1e+17 in SI) exceeds 1e+15 in magnitude; …' for a DataError (the SI
+    value shown where it differs from the value as given and is finite)."""
     in_si = "" if raw == si or not math.isfinite(si) else f" ({si:.3g} in SI)"
     return (
         f"value {raw:.6g}{in_si} exceeds {limit:g} in magnitude; expected a physical "

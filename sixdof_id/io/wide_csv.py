@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from sixdof_id.io import DataError
-from sixdof_id.io.units import COLUMN_KINDS
+from sixdof_id.io.units import COLUMN_KINDS, first_too_large, too_large_message
 from sixdof_id.model import ConfigError
 from sixdof_id.quaternion import quat_wxyz_from_xyzw
 from sixdof_id.samples import GROUPS, Samples
@@ -883,8 +883,6 @@ class _WideReader:
     def _check_magnitudes(self, target: dict, offset: int) -> None:
         """Refuse a value beyond MAX_SI_MAGNITUDE in SI (:mod:`sixdof_id.io.units`), before
         the unit factors multiply anything; quaternions are bounded by their norm check."""
-        from sixdof_id.io.units import first_too_large, too_large_message
-
         factors = self.factors or {}
         cols = [(self.layout.time, target[self.layout.time], factors.get("time", 1.0))]
         for group in COLUMN_KINDS:
