@@ -225,12 +225,19 @@ class _Ctx:
 
     def unit(self, v, path: str) -> np.ndarray:
         a = self.vector(v, path)
-        nrm = np.linalg.norm(a)
+        nrm = _norm(a)
         if nrm == 0:
             self.fail(path, "axis is zero; expected a unit vector")
         if abs(nrm - 1.0) > AXIS_UNIT_TOL:
             self.fail(path, f"axis has norm {nrm:.6g}; expected a unit vector")
         return a / nrm
+
+
+def _norm(a: np.ndarray) -> float:
+    """‖a‖, inf without an overflow warning where a finite entry is beyond 1e154 (refused by
+    the callers' norm checks)."""
+    with np.errstate(over="ignore"):
+        return float(np.linalg.norm(a))
 
 
 def _load_body(ctx: _Ctx, raw, path: str) -> Body:
@@ -412,7 +419,7 @@ def robot_from_dict(raw, source: str = "<memory>") -> Robot:
             )
             ctx.fail(where, f"unknown body {describe(bname)}")
         qa = ctx.vector(qv, f"rest_pose.{bname}", n=4)
-        nrm = np.linalg.norm(qa)
+        nrm = _norm(qa)
         if abs(nrm - 1.0) > 1e-6:
             ctx.fail(f"rest_pose.{bname}", f"quaternion has norm {nrm:.6g}; expected unit norm")
         rest_pose[bname] = qa / nrm

@@ -222,6 +222,9 @@ ERRORS = [
     (("joints", 3, "axis"), [1, 1, 0], False, r"joints\[3\]\.axis: axis has norm 1\.41421"),
     (("joints", 3, "child_axis"), [0, 0, 0], False, r"joints\[3\]\.child_axis: axis is zero"),
     (("rest_pose", "B3"), [1, 1, 0, 0], False, r"rest_pose\.B3: quaternion has norm"),
+    # an entry whose square overflows: norm inf, no RuntimeWarning (warnings are errors here)
+    (("joints", 3, "axis"), [1e300, 0, 0], False, r"joints\[3\]\.axis: axis has norm inf"),
+    (("rest_pose", "B3"), [0, 1e300, 0, 0], False, r"rest_pose\.B3: quaternion has norm inf"),
     # negative or zero sizes
     (("bodies", 4, "radius"), -0.2, False, r"bodies\[4\]\.radius: expected a positive number"),
     (("bodies", 4, "length"), 0, False, r"bodies\[4\]\.length: expected a positive number"),
