@@ -406,6 +406,8 @@ def test_value_not_finite_names_column_and_time(robot, files, tmp_path):
         (lambda a: a["bodies"].update(B7="PART_7"), "data.adams.bodies.B7"),
         (lambda a: a["bodies"]["B1"].update(cm_offset=[1, 2]), "data.adams.bodies.B1.cm_offset"),
         (lambda a: a["bodies"]["B1"].update(frame=[1, 1, 0, 0]), "data.adams.bodies.B1.frame"),
+        # norm inf without an overflow warning (warnings are errors here)
+        (lambda a: a["bodies"]["B1"].update(frame=[1e300, 0, 0, 0]), "data.adams.bodies.B1.frame"),
         (
             lambda a: a["bodies"]["B3"].update(frame=[1, 0, 0, 0]),
             "data.adams.bodies.B3.frame_reuler",

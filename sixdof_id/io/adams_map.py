@@ -309,7 +309,8 @@ def _part(src: str, body: str, raw, key: str) -> PartMap:
         raise _fail(src, f"{key}.frame_reuler", "give either frame or frame_reuler, not both")
     if raw.get("frame") is not None:
         q = _vector(src, raw["frame"], f"{key}.frame", 4)
-        norm = float(np.linalg.norm(q))
+        with np.errstate(over="ignore"):  # an entry beyond 1e154: norm inf, refused below
+            norm = float(np.linalg.norm(q))
         if abs(norm - 1.0) > FRAME_UNIT_TOL:
             raise _fail(
                 src, f"{key}.frame", f"quaternion has norm {norm:.9g}; expected a unit quaternion"
