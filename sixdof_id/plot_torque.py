@@ -5,7 +5,8 @@
 * ``PREFIX-parameters.png``: every base parameter's estimate with ±3σ bars against its
   prior value, each normalized by max(|prior|, 3σ, |estimate|) so that all fit on one axis.
 
-Imports numpy; matplotlib inside the functions (Agg backend).
+Imports numpy; matplotlib inside the functions, through ``plot``'s Agg figures (no
+pyplot, so a caller's interactive backend and open figures are left alone).
 """
 
 from __future__ import annotations
@@ -15,18 +16,17 @@ import numpy as np
 
 def plot_fit(result: dict, prefix: str) -> list[str]:
     """Write the two figures for a :func:`sixdof_id.torque_fit.fit_torques` result; returns
-    the paths written (the torque figure only with a validation run)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    the paths written (the torque figure only with a validation run).  Raises
+    ``plot.PlotUnavailable`` (an ImportError) without matplotlib."""
+    from .plot import _figure
 
     written = []
     arr = result["_arrays"]
     if "val_tau" in arr:
         t, tau, hat = arr["val_time"], arr["val_tau"], arr["val_tau_hat"]
         nj = tau.shape[1]
-        fig, axes = plt.subplots(nj, 1, figsize=(9, 1.6 * nj + 1), sharex=True, squeeze=False)
+        fig = _figure(9, 1.6 * nj + 1)
+        axes = fig.subplots(nj, 1, sharex=True, squeeze=False)
         for j, ax in enumerate(axes[:, 0]):
             ax.plot(t, tau[:, j], lw=0.8, label="measured")
             ax.plot(t, hat[:, j], lw=0.8, label="predicted")
@@ -40,12 +40,12 @@ def plot_fit(result: dict, prefix: str) -> list[str]:
             fontsize=9,
         )
         written.append(_save(fig, f"{prefix}-torques.png"))
-        plt.close(fig)
     beta, sigma, prior = arr["beta"], arr["sigma"], arr["prior_beta"]
     scale = np.nanmax(np.abs(np.stack([prior, 3 * sigma, beta])), axis=0)
     scale = np.where(scale > 0, scale, 1.0)
     k = np.arange(len(beta))
-    fig, ax = plt.subplots(figsize=(max(6, 0.18 * len(beta) + 2), 4))
+    fig = _figure(max(6, 0.18 * len(beta) + 2), 4)
+    ax = fig.subplots()
     ax.errorbar(k, beta / scale, yerr=3 * sigma / scale, fmt="o", ms=3, label="estimate ± 3σ")
     ax.plot(k, prior / scale, "x", ms=4, label="prior")
     ax.set_xticks(k, [b["name"] for b in result["base_parameters"]], rotation=90, fontsize=6)
@@ -53,24 +53,17 @@ def plot_fit(result: dict, prefix: str) -> list[str]:
     ax.axhline(0, lw=0.5, color="k")
     ax.legend(fontsize=7)
     ax.set_title(f"{result['robot']}: base parameters against the prior", fontsize=9)
-    fig.tight_layout()
     written.append(_save(fig, f"{prefix}-parameters.png"))
-    plt.close(fig)
     return written
 
 
 def _save(fig, path: str) -> str:
-    """Save atomically: a temporary file beside ``path``, then rename."""
-    import os
-    import secrets
-    from pathlib import Path
+    """Save as PNG atomically (``atomic.write_atomic``)."""
+    from .atomic import write_atomic
 
-    p = Path(path)
-    tmp = p.parent / f".{p.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp.png"
-    try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, p)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return str(p)
+    def write(fh):
+        fh.flush()
+        fig.savefig(fh.buffer, format="png", dpi=120)
+
+    write_atomic(path, write)
+    return str(path)

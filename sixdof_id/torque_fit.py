@@ -107,17 +107,6 @@ def _closest_to_prior(K, beta, x_prior, msize):
     return x_prior + msize * dx
 
 
-def _sizes(tree, tau_scale, n_drive):
-    from .estimate.consistent import _length_scale, regularize_prior
-
-    start = regularize_prior(tree.pi)
-    ms = []
-    for p in start:
-        m, L = p[0], _length_scale(p)
-        ms += [m] + [m * L] * 3 + [m * L * L] * 6
-    return np.array(ms + [tau_scale] * n_drive), start
-
-
 def _choose_solver(solver: str) -> str:
     if solver not in SOLVERS:
         raise _option_error(f"--solver: {solver!r} is not one of {', '.join(SOLVERS)}")
@@ -143,7 +132,8 @@ def fit_torques(config, data, validate=None, options: FitOptions | None = None) 
     plots are under the private key ``_arrays``."""
     from .base_params import base_parameters, parameter_names
     from .drive import DriveModel
-    from .estimate.linear import fit_linear
+    from .estimate.consistent import prior_metric
+    from .estimate.linear import fit_linear, ols_cost
     from .joint_space import load_tree
     from .model import load_robot
 
@@ -174,8 +164,7 @@ def fit_torques(config, data, validate=None, options: FitOptions | None = None) 
         best = None
         for v0 in V0_GRID:
             A, y = _stack(tree, drive_for(v0), recs)
-            f = fit_linear(base0.regressor(A), y, "ols")
-            cost = float(np.sum((y - base0.regressor(A) @ f.x) ** 2))
+            cost = ols_cost(base0.regressor(A), y)
             if best is None or cost < best[0]:
                 best = (cost, v0)
         v0 = best[1]
@@ -196,9 +185,11 @@ def fit_torques(config, data, validate=None, options: FitOptions | None = None) 
     p = n_in + nd
     Ab = base.regressor(A)
     wls = fit_linear(Ab, y, "wls")
-    tau_scale = float(np.sqrt(np.mean(y * y))) or 1.0
-    msize, start_pi = _sizes(tree, tau_scale, nd)
-    x_prior = np.concatenate([np.nan_to_num(start_pi).reshape(-1), np.zeros(nd)])
+    # the regularized prior (strictly consistent): the target of the completions and fits
+    _, x_prior, msize, _ = prior_metric(tree.pi, y, nd)
+    # the prior as given (URDF / YAML): what the report compares with
+    given = np.all(np.isfinite(tree.pi))
+    x_given = np.concatenate([tree.pi.reshape(-1), np.zeros(nd)]) if given else None
 
     solver_used = None
     if opt.estimator in ("ols", "wls"):
@@ -247,7 +238,7 @@ def fit_torques(config, data, validate=None, options: FitOptions | None = None) 
     from .regressor import consistency, inertia_from_parameters, pseudo_inertia
 
     names = parameter_names(tree, drive)
-    prior_beta = base(x_prior) if np.all(np.isfinite(tree.pi)) else np.full(base.rank, np.nan)
+    prior_beta = base(x_given) if given else np.full(base.rank, np.nan)
     base_rows = [
         {
             "name": f"β{k + 1}",
@@ -298,15 +289,13 @@ def fit_torques(config, data, validate=None, options: FitOptions | None = None) 
     training = torque_errors(y, tau_train, tree.tau_max)
     training["noise"] = noise.tolist()
     training["prior_relative_error"] = (
-        torque_errors(y, A @ x_prior, tree.tau_max)["relative_error"]
-        if np.all(np.isfinite(tree.pi))
-        else None
+        torque_errors(y, A @ x_given, tree.tau_max)["relative_error"] if given else None
     )
     result = {
         "robot": tree.name,
         "config": str(config),
         "joints": list(tree.joint_names),
-        "links": [dict(link) for link in links],
+        "links": links,
         "data": [
             {
                 "file": r.source,
@@ -358,8 +347,8 @@ def fit_torques(config, data, validate=None, options: FitOptions | None = None) 
         vblock["samples"] = int(val.n_samples)
         vblock["cutoff_hz"] = val.cutoff_hz
         vblock["notes"] = val.notes
-        if np.all(np.isfinite(tree.pi)):
-            vblock["prior_relative_error"] = torque_errors(yv, Av @ x_prior, tree.tau_max)[
+        if given:
+            vblock["prior_relative_error"] = torque_errors(yv, Av @ x_given, tree.tau_max)[
                 "relative_error"
             ]
         result["validation"] = vblock
@@ -392,11 +381,8 @@ def series_frame(result: dict):
 
 
 def write_series(result: dict, path) -> None:
-    """``--series``: CSV (atomically) or Parquet (``.parquet``: pyarrow, temporary file
-    then rename)."""
-    import os
-    import secrets
-
+    """``--series``: CSV or Parquet (``.parquet``: pyarrow), atomically
+    (``atomic.write_atomic``)."""
     from .atomic import write_atomic
     from .io import OptionError
 
@@ -413,15 +399,25 @@ def write_series(result: dict, path) -> None:
                 f"--series {path}: writing Parquet needs pyarrow; install the extra: pip "
                 "install 'sixdof-id[fast]'"
             ) from None
-        tmp = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
-        try:
-            pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), tmp)
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+
+        def write(fh):
+            fh.flush()
+            pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), fh.buffer)
+
+        write_atomic(path, write)
     else:
         write_atomic(path, lambda fh: frame.to_csv(fh, index=False, float_format="%.17g"))
+
+
+def _json_ready(v):
+    """Plain data with every non-finite number as None (null): JSON has no NaN."""
+    if isinstance(v, dict):
+        return {k: _json_ready(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_json_ready(x) for x in v]
+    if isinstance(v, float | np.floating) and not math.isfinite(v):
+        return None
+    return v
 
 
 def _pct(v):
@@ -429,13 +425,14 @@ def _pct(v):
 
 
 def format_fit(result: dict, fmt: str = "table") -> str:
-    """Render the result: ``json`` (the plain data), ``csv`` (one row per base parameter
-    and drive term), ``markdown`` or ``table`` (text)."""
+    """Render the result: ``json`` (the plain data, non-finite numbers as null), ``csv``
+    (one row per base parameter, the drive terms among them), ``markdown`` or ``table``
+    (text)."""
     import json
 
     pub = public(result)
     if fmt == "json":
-        return json.dumps(pub, indent=2, allow_nan=True, default=float) + "\n"
+        return json.dumps(_json_ready(pub), indent=2, allow_nan=False, default=float) + "\n"
     if fmt == "csv":
         import csv
         import io

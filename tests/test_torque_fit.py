@@ -3,7 +3,9 @@ the ``fit`` command): the log-Cholesky map and its Jacobian, the two consistent 
 against each other, the paper robot against the full-wrench ``solve`` on data of the
 independent generator (``sixdof-id simulate``), and the command's outputs and errors."""
 
+import importlib.util
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -57,6 +59,18 @@ def test_projection_makes_a_parameter_set_strictly_consistent():
     assert not consistency(bad)["pseudo_psd"]
     out = cf.project_consistent(bad[None], bad[None] * 0 + cf.regularize_prior(bad[None] * np.nan))
     cf.theta_from_pi(out[0])  # strictly consistent: has a log-Cholesky θ
+
+
+def test_regularized_prior_keeps_a_point_mass():
+    """A prior on the boundary of the consistent set (a 1 kg point mass 0.1 m out, J of rank
+    one) is moved just inside it, keeping its mass and first moment (rtol 1e-5), not replaced
+    by a lighter sphere."""
+    point = np.array([1.0, 0.1, 0, 0, 0, 0, 0.01, 0, 0, 0.01])
+    with pytest.raises(ValueError, match="not strictly"):
+        cf.theta_from_pi(point)
+    out = cf.regularize_prior(point[None])[0]
+    cf.theta_from_pi(out)
+    np.testing.assert_allclose(out[:4], point[:4], rtol=1e-5, atol=1e-7)
 
 
 # ---------------------------------------------------------------------------------------
@@ -224,7 +238,7 @@ def test_fit_command_json_series_and_recomputed_errors(paper_multisine_csv, tmp_
             "--series", series,
         )  # fmt: skip
         assert res.exit_code == 0, res.output
-        doc = json.loads(out.read_text())
+        doc = json.loads(out.read_text(), parse_constant=pytest.fail)  # no NaN: null
         import pandas as pd
 
         frame = pd.read_csv(series) if series.suffix == ".csv" else pd.read_parquet(series)
@@ -247,6 +261,84 @@ def test_fit_command_consistent_on_the_paper_robot(paper_multisine_csv):
     doc = json.loads(res.output)
     assert doc["physically_consistent"]
     assert doc["training"]["relative_error"] < 1e-3
+
+
+POINT_URDF = """<robot name="point"><link name="base"/>
+<joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/>
+<limit effort="10" velocity="1" lower="-1" upper="1"/></joint>
+<link name="arm"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+<inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link></robot>
+"""
+
+
+def _point_recording(tmp_path, n):
+    """n samples at 100 Hz of the point-mass pendulum, torques from its own inverse
+    dynamics (exact q̇, q̈ logged)."""
+    import pandas as pd
+
+    from sixdof_id.joint_space import inverse_dynamics, load_tree
+
+    urdf = tmp_path / "point.urdf"
+    urdf.write_text(POINT_URDF)
+    t = np.arange(n) * 0.01
+    q, qd, qdd = 0.8 * np.sin(2 * t), 1.6 * np.cos(2 * t), -3.2 * np.sin(2 * t)
+    tau = inverse_dynamics(load_tree(urdf), q[:, None], qd[:, None], qdd[:, None])[:, 0]
+    data = tmp_path / f"point{n}.csv"
+    cols = {"time": t, "j1.q": q, "j1.qd": qd, "j1.qdd": qdd, "j1.tau": tau}
+    pd.DataFrame(cols).to_csv(data, index=False, float_format="%.17g")
+    return urdf, data
+
+
+@pytest.mark.pinocchio
+def test_fit_of_a_point_mass_prior_reports_and_reaches_the_urdf_values(tmp_path):
+    """The URDF's point mass (finite, J singular): the report's prior values are the URDF's
+    (prior error 0 on its own torques, up to the low-pass of the logged q̇, q̈: below 1e-4),
+    and the consistent fit reaches them (relative error below 1e-4) instead of being pulled
+    toward a stand-in (a sphere of 1 % of the mass gave 10 %)."""
+    pytest.importorskip("pinocchio")
+    urdf, data = _point_recording(tmp_path, 400)
+    solvers = ["log-cholesky"]
+    if all(importlib.util.find_spec(m) for m in ("cvxpy", "clarabel")):
+        solvers.append("sdp")
+    for solver in solvers:
+        res = fit_torques(urdf, [data], options=FitOptions(solver=solver))
+        prior = {b["expression"]: b["prior"] for b in res["base_parameters"]}
+        assert prior["m·cx[arm]"] == pytest.approx(0.1) and prior["Iyy[arm]"] == pytest.approx(0.01)
+        assert res["training"]["prior_relative_error"] < 1e-4
+        assert res["training"]["relative_error"] < 1e-4
+        assert res["links"][0]["mass"] == pytest.approx(1.0, rel=1e-3)
+
+
+@pytest.mark.pinocchio
+def test_fit_command_with_fewer_rows_than_parameters(tmp_path):
+    """6 samples of one joint against 13 parameters: the consistent fit's null space is the
+    whole complement of the data's rank (no IndexError), and the command succeeds."""
+    pytest.importorskip("pinocchio")
+    urdf, data = _point_recording(tmp_path, 6)
+    res = CliRunner().invoke(main, ["fit", str(urdf), str(data), "--solver", "log-cholesky"])
+    assert res.exit_code == 0, res.output
+    assert "null space" in res.output
+
+
+def test_plot_fit_leaves_pyplot_alone(paper_multisine_csv, tmp_path):
+    """--plot's figures are written (both, with a validation run) without switching the
+    caller's matplotlib backend."""
+    matplotlib = pytest.importorskip("matplotlib")
+    from sixdof_id.plot_torque import plot_fit
+
+    res = fit_torques(
+        PAPER_CONFIG,
+        [paper_multisine_csv],
+        paper_multisine_csv,
+        FitOptions(estimator="ols", friction=False, offset=False),
+    )
+    backend = matplotlib.get_backend()
+    written = plot_fit(res, str(tmp_path / "p"))
+    assert written == [str(tmp_path / "p-torques.png"), str(tmp_path / "p-parameters.png")]
+    for name in written:
+        assert Path(name).read_bytes()[:4] == b"\x89PNG"
+    assert matplotlib.get_backend() == backend
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p-parameters.png", "p-torques.png"]
 
 
 URDF = """<robot name="one"><link name="base"/>

@@ -1,4 +1,5 @@
-"""The physically consistent fit: every link's pseudo-inertia J ⪰ 0, friction ≥ 0.
+"""The physically consistent fit: every link's pseudo-inertia J ⪰ 0, friction, armature and
+stiffness ≥ 0.
 
 Parametrization (Rucker and Wensing 2022, "Smooth parameterization of rigid-body
 inertia"): each link's 4×4 pseudo-inertia J = U·Uᵀ with the upper-triangular
@@ -10,8 +11,9 @@ inertia"): each link's 4×4 pseudo-inertia J = U·Uᵀ with the upper-triangular
 
 and θ = (α, d1, d2, d3, s12, s23, s13, t1, t2, t3) ∈ ℝ¹⁰ unconstrained.  J ≻ 0 for every θ
 and every J ≻ 0 has exactly one θ, so the fit is an unconstrained least squares over θ
-(scipy ``least_squares``, trust-region reflective, analytic Jacobian) with simple bounds
-≥ 0 on the viscous, Coulomb and armature terms.  From J = [[Σ, h], [hᵀ, m]]:
+(scipy ``least_squares``, Levenberg–Marquardt, analytic Jacobian), the drive terms that
+must be ≥ 0 (viscous, Coulomb, armature, stiffness) written as exp(φ).  The same problem is
+also solved as an SDP (:func:`_fit_sdp`).  From J = [[Σ, h], [hᵀ, m]]:
 m = J₃₃, h = m·c = J[:3, 3], I_o = tr(Σ)·1 − Σ (``sixdof_id.regressor`` order).
 
 Objective (weighted like WLS, per-joint weights w_j):
@@ -137,9 +139,11 @@ def _length_scale(pi: np.ndarray) -> float:
 
 
 def regularize_prior(prior: np.ndarray) -> np.ndarray:
-    """A strictly consistent start per link: the prior where J(π) ≻ 0, otherwise a small
-    sphere (mass 1 % of the largest prior mass or 0.1 kg, radius 5 cm) at the prior's
-    centroid (link origin where unknown)."""
+    """A strictly consistent start per link: the prior where J(π) ≻ 0; a finite prior with
+    m > 0 whose J is singular or indefinite (a point mass, a broken triangle inequality)
+    moved to the nearest strictly consistent J (:func:`project_consistent`: a point mass
+    keeps its mass and centroid); otherwise a small sphere (mass 1 % of the largest prior
+    mass or 0.1 kg, radius 5 cm) at the prior's centroid (link origin where unknown)."""
     prior = np.asarray(prior, dtype=float)
     out = prior.copy()
     masses = prior[:, 0][np.isfinite(prior[:, 0]) & (prior[:, 0] > 0)]
@@ -157,8 +161,30 @@ def regularize_prior(prior: np.ndarray) -> np.ndarray:
         I_c = np.eye(3) * 0.4 * m0 * r * r
         from sixdof_id.regressor import parameters_from_inertia
 
-        out[i] = parameters_from_inertia(np.float64(m0), c, I_c)
+        sphere = parameters_from_inertia(np.float64(m0), c, I_c)
+        out[i] = project_consistent(p[None], sphere[None])[0] if ok and p[0] > 0 else sphere
     return out
+
+
+def prior_metric(prior: np.ndarray, y: np.ndarray, nd: int):
+    """The prior and the parameter metric of the consistent fit, shared with the least-squares
+    completion of ``torque_fit``.
+
+    prior : (n_links, 10) π (NaN rows unknown).  y : (n, n_joints) measured torques.  nd :
+    the number of drive terms.  Returns (start_pi, x_prior, msize, tau_scale):
+    :func:`regularize_prior` of the prior, the full vector (p,) of ``start_pi`` then zero
+    drive terms, the parameter sizes (p,) (1/M: per link m, m·L ×3, m·L² ×6 with L from
+    :func:`_length_scale`; the drive terms the RMS torque) and that RMS torque.
+    """
+    start_pi = regularize_prior(prior)
+    tau_scale = float(np.sqrt(np.mean(y * y))) or 1.0
+    sizes = []
+    for pi in start_pi:
+        m, L = pi[0], _length_scale(pi)
+        sizes += [m] + [m * L] * 3 + [m * L * L] * 6
+    msize = np.array(sizes + [tau_scale] * nd)
+    x_prior = np.concatenate([np.nan_to_num(start_pi).reshape(-1), np.zeros(nd)])
+    return start_pi, x_prior, msize, tau_scale
 
 
 def project_consistent(pi: np.ndarray, fallback: np.ndarray, rel: float = 1e-6) -> np.ndarray:
@@ -189,9 +215,10 @@ def project_consistent(pi: np.ndarray, fallback: np.ndarray, rel: float = 1e-6) 
 @dataclass(frozen=True, eq=False)
 class ConsistentFit:
     """x : (p,) the full parameter vector (π of every link, then the drive terms).
-    theta : (n_links, 10).  cost : the weighted data cost Σ w_j²·e².  status, message,
-    nfev : from scipy ``least_squares``.  null_dim : dimension of the regularized null
-    space.  prior : (p,) the prior used."""
+    theta : (n_links, 10) (NaN from the SDP).  cost : the weighted data cost Σ w_j²·e².
+    status, message, nfev : from scipy ``least_squares`` (the SDP: its status and
+    iterations).  null_dim : dimension of the regularized null space.  prior : (p,) the
+    prior used."""
 
     x: np.ndarray
     theta: np.ndarray
@@ -206,15 +233,14 @@ class ConsistentFit:
 @dataclass(frozen=True, eq=False)
 class _Problem:
     """The consistent-fit problem both solvers minimize (module docstring): data term
-    R (p, p), z (p,) and the constant ‖yw‖² − ‖z‖²; regularization rows (k, p) with
-    weight lam; x_prior (p,); start_pi (n_links, 10) the regularized prior; msize (p,) the
+    R (p, p), z (p,) and the constant ‖yw‖² − ‖z‖²; regularization rows (k, p), their
+    weights included; x_prior (p,); start_pi (n_links, 10) the regularized prior; msize (p,) the
     parameter sizes (1/M); null (p, k0) the scaled null space; tau_scale the RMS torque;
     n_links, n_in = 10·n_links inertial and nd drive parameters."""
 
     R: np.ndarray
     z: np.ndarray
     const: float
-    lam: float
     reg_rows: np.ndarray
     x_prior: np.ndarray
     start_pi: np.ndarray
@@ -243,31 +269,25 @@ def _setup(A, y, weights, n_links, prior, reg_weight, prior_weight) -> _Problem:
 
     # parameter metric M (prior sizes) and the data's null space in that metric
     prior = np.asarray(prior, dtype=float)
-    known = np.all(np.isfinite(prior), axis=1) & (np.nan_to_num(prior[:, 0]) > 0)
-    start_pi = regularize_prior(prior)
-    msize = np.empty(p)
-    for i in range(n_links):
-        m = start_pi[i, 0]
-        L = _length_scale(start_pi[i])
-        msize[10 * i : 10 * i + 10] = [m] + [m * L] * 3 + [m * L * L] * 6
-    tau_scale = float(np.sqrt(np.mean(y * y))) or 1.0
-    msize[n_in:] = tau_scale
+    known = np.repeat(np.all(np.isfinite(prior), axis=1) & (np.nan_to_num(prior[:, 0]) > 0), 10)
+    start_pi, x_prior, msize, tau_scale = prior_metric(prior, y, nd)
     Rs = R * msize[None, :]
+    # with fewer rows than parameters, R (and so sv) is short: the rows of Vt past the rank
+    # are the null space either way
     _, sv, Vt = np.linalg.svd(Rs)
-    null = Vt[sv < NULL_TOL * sv[0]].T if sv.size else np.zeros((p, 0))
+    rank = int(np.sum(sv >= NULL_TOL * sv[0])) if sv.size else 0
+    null = Vt[rank:].T
     reg_rows = null.T / msize[None, :]  # Nᵀ·M with M = diag(1/msize)
-    x_prior = np.concatenate([np.nan_to_num(start_pi).reshape(-1), np.zeros(nd)])
-    reg_mask = np.concatenate([np.repeat(known, 10), np.zeros(nd, bool)])
+    reg_mask = np.concatenate([known, np.zeros(nd, bool)])
     reg_rows = reg_rows * reg_mask[None, :]
     unit = np.linalg.norm(z) / np.sqrt(p)
-    lam = 1.0
     reg_rows = reg_weight * unit * reg_rows
     if prior_weight > 0:  # the weak pull toward the prior in every direction
-        full = (np.eye(p)[:n_in] / msize[None, :]) * np.repeat(known, 10)[:, None]
-        reg_rows = np.vstack([reg_rows, prior_weight * unit * full[np.repeat(known, 10)]])
+        full = np.eye(p)[:n_in][known] / msize[None, :]
+        reg_rows = np.vstack([reg_rows, prior_weight * unit * full])
 
     return _Problem(
-        R, z, const, lam, reg_rows, x_prior, start_pi, tau_scale, msize, null, n_links, n_in, nd
+        R, z, const, reg_rows, x_prior, start_pi, tau_scale, msize, null, n_links, n_in, nd
     )
 
 
@@ -314,7 +334,7 @@ def fit_consistent(
 def _fit_log_cholesky(problem: _Problem, nonneg, x_start, max_nfev) -> ConsistentFit:
     """:func:`fit_consistent` by least squares over the log-Cholesky θ of every link and
     the drive terms (bounded ones as exp(φ))."""
-    R, z, lam, reg_rows = problem.R, problem.z, problem.lam, problem.reg_rows
+    R, z, reg_rows = problem.R, problem.z, problem.reg_rows
     x_prior, start_pi, tau_scale = problem.x_prior, problem.start_pi, problem.tau_scale
     n_links, n_in, nd = problem.n_links, problem.n_in, problem.nd
     p = n_in + nd
@@ -336,7 +356,7 @@ def _fit_log_cholesky(problem: _Problem, nonneg, x_start, max_nfev) -> Consisten
 
     def fun(v):
         _, x = unpack(v)
-        return np.concatenate([R @ x - z, lam * (reg_rows @ (x - x_prior))])
+        return np.concatenate([R @ x - z, reg_rows @ (x - x_prior)])
 
     def jac(v):
         th, x = unpack(v)
@@ -345,7 +365,7 @@ def _fit_log_cholesky(problem: _Problem, nonneg, x_start, max_nfev) -> Consisten
         for i in range(n_links):
             D[10 * i : 10 * i + 10, 10 * i : 10 * i + 10] = blocks[i]
         D[n_in:, n_in:] = np.diag(np.where(nonneg, x[n_in:], 1.0))
-        return np.vstack([R @ D, lam * (reg_rows @ D)])
+        return np.vstack([R @ D, reg_rows @ D])
 
     with np.errstate(over="ignore", invalid="ignore"):
         res = _least_squares(fun, jac, v0, max_nfev)

@@ -92,6 +92,15 @@ def _noise(Aw, ew, w):
     return np.sqrt(np.maximum(v, 0.0)) / w
 
 
+def ols_cost(A, y) -> float:
+    """Σe² of the OLS fit of y (n, n_joints) on A (n, n_joints, r): the residual of
+    :func:`fit_linear` without its covariance and noise levels (for model selection)."""
+    A, y = _check(A, y)
+    r = A.shape[-1]
+    x, _ = _solve(A.reshape(-1, r), y.reshape(-1))
+    return float(np.sum((y - A @ x) ** 2))
+
+
 def fit_linear(A, y, method: str = "ols") -> LinearFit:
     """OLS or WLS (module docstring) of y (n, n_joints) on A (n, n_joints, r)."""
     A, y = _check(A, y)
