@@ -17,10 +17,9 @@ the CLI share :data:`DEFAULT_ENGINE`.  Imports are done inside the functions, so
 
 from __future__ import annotations
 
-#: the engine of ``solve`` when none is given, for the library and ``sixdof-id solve``
-DEFAULT_ENGINE = "fast"
-ENGINES = ("fast", "dense")
-FORMS = ("dot", "paper")
+#: the engine of ``solve`` when none is given, the engines and the constraint forms: one
+#: declaration for the library and ``sixdof-id solve`` (``options``, standard library only)
+from .options import DEFAULT_ENGINE, ENGINES, FORMS
 
 #: the per-body sample arrays of :class:`~sixdof_id.samples.Samples` and their last axis
 _GROUPS = (("quaternion", 4), ("force", 3), ("moment", 3), ("acc", 3), ("omega", 3),
