@@ -125,6 +125,17 @@ def _choose_solver(solver: str) -> str:
     return "sdp"
 
 
+def friction_consistent(values, rtol: float = 1e-9) -> bool:
+    """Whether the drive coefficients that must be ≥ 0 (viscous, Coulomb) are, with the
+    relative slack ``rtol`` of the largest of them, the slack the pseudo-inertia verdict
+    (``regressor.consistency``) allows: a constrained solver's fc = −7e-11 next to
+    fc = 0.3 is the solver's tolerance, not a negative friction."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        return True
+    return bool(np.all(v >= -rtol * float(np.max(np.abs(v)))))
+
+
 def fit_torques(config, data, validate=None, options: FitOptions | None = None) -> dict:
     """Identify the joint-torque model of ``config`` (URDF or YAML) from the recordings
     ``data`` (paths), optionally validating on ``validate`` (a path).  Returns plain data
@@ -283,7 +294,7 @@ def fit_torques(config, data, validate=None, options: FitOptions | None = None) 
         for t_i, t in enumerate(drive.terms):
             row[t] = float(x[n_in + j * k + t_i])
         drive_rows.append(row)
-    friction_ok = bool(np.all(x[n_in:][drive.nonnegative(nj)] >= 0)) if nd else True
+    friction_ok = friction_consistent(x[n_in:][drive.nonnegative(nj)]) if nd else True
 
     tau_train = A @ x
     training = torque_errors(y, tau_train, tree.tau_max)

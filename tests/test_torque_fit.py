@@ -132,6 +132,17 @@ def test_consistent_fit_enforces_the_constraints_where_least_squares_breaks_them
     assert res.cost > 1e-6  # the constrained fit cannot reproduce inconsistent data
 
 
+def test_friction_verdict_allows_the_solver_tolerance_only():
+    """fc ≥ 0 with the pseudo-inertia verdict's relative slack 1e-9 of the largest
+    coefficient: −7e-11 beside 0.3 is the solver's round-off, −1e-3 is negative friction."""
+    from sixdof_id.torque_fit import friction_consistent
+
+    assert friction_consistent([0.3, 0.02, -7e-11])
+    assert not friction_consistent([0.3, 0.02, -1e-3])
+    assert not friction_consistent([-1e-12])  # alone, it is its own scale
+    assert friction_consistent([]) and friction_consistent([0.0, 0.0])
+
+
 def test_consistent_fit_names_an_unknown_solver():
     tree, drive, A, y, _ = _synthetic(seed=6, noise=0.0)
     nonneg = drive.nonnegative(tree.n_joints)
