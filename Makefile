@@ -9,11 +9,15 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(VENV)/.installed: $(BIN)/python pyproject.toml
+# the native kernels (sixdof_id/kernels/csrc) are compiled by the install: a change to
+# them reinstalls
+NATIVE_SRC := setup.py $(wildcard sixdof_id/kernels/csrc/*)
+
+$(VENV)/.installed: $(BIN)/python pyproject.toml $(NATIVE_SRC)
 	$(BIN)/python -m pip install --quiet -e .
 	touch $@
 
-$(VENV)/.installed-test: $(BIN)/python pyproject.toml
+$(VENV)/.installed-test: $(BIN)/python pyproject.toml $(NATIVE_SRC)
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
 
@@ -36,4 +40,4 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/run_all.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info sixdof_id/kernels/_native*.so

@@ -160,4 +160,5 @@ def test_the_documented_tree_matches_the_packages():
         stack[depth:] = [m.group(2)]
         documented.add("/".join(stack))
     actual = {str(p.parent.relative_to(PKG)) for p in PKG.rglob("__init__.py") if p.parent != PKG}
+    actual |= {str(p.parent.relative_to(PKG)) for p in PKG.rglob("*.c")}  # C source folders
     assert documented == actual

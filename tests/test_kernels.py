@@ -2,12 +2,14 @@
 
 Each kernel is checked against an independent formula (scipy's Rotation, the quaternion
 product, numpy's cross products, the (6, 10) body regressor of ``regressor``), and the
-numpy and compiled backends against each other on the same inputs.  Seeded RNG throughout.
+numpy backend against the compiled (numba) and the native (C) backends on the same inputs.
+Seeded RNG throughout.
 """
 
 from __future__ import annotations
 
 import inspect
+import os
 
 import numpy as np
 import pytest
@@ -19,6 +21,22 @@ from sixdof_id.kernels import numpy as knp
 from sixdof_id.wrench import identify, structured
 
 RNG_SEED = 20220499
+
+
+@pytest.fixture(params=["compiled", "native"])
+def fast_backend(request):
+    """The backends that run the kernels one sample at a time: the compiled one (skipped
+    without numba) and the native one (built at install; required unless SIXDOF_ID_NATIVE=0)."""
+    if request.param == "compiled":
+        pytest.importorskip("numba")
+        from sixdof_id.kernels import compiled
+
+        return compiled
+    if os.environ.get(structured.NATIVE_ENV, "").strip() == "0":
+        pytest.skip("SIXDOF_ID_NATIVE=0")
+    from sixdof_id.kernels import native  # an ImportError here: the install built no C
+
+    return native
 
 
 def unit_quaternions(n, seed=RNG_SEED):
@@ -137,10 +155,8 @@ def test_data_rows_equal_the_dense_rows(branch_case, form):
 
 
 @pytest.mark.parametrize("form", ["dot", "paper"])
-def test_data_rows_backends_agree(branch_case, form):
-    pytest.importorskip("numba")
-    from sixdof_id.kernels import compiled
-
+def test_data_rows_backends_agree(branch_case, form, fast_backend):
+    compiled = fast_backend
     robot, s = branch_case.robot, branch_case.samples
     acc = s.acc.copy()
     acc[:, 1] += 0.02
@@ -173,22 +189,18 @@ def test_select_backend():
     assert structured.select_backend(10, jit=True) is compiled
 
 
-def test_backends_implement_the_interface():
-    pytest.importorskip("numba")
-    from sixdof_id.kernels import compiled
-
+def test_backends_implement_the_interface(fast_backend):
     for name in ("geometry", "regressors", "dot_form", "data_rows"):
         proto = inspect.signature(getattr(interface.Backend, name))
         want = [p for p in proto.parameters if p != "self"]
-        for backend in (knp, compiled):
+        for backend in (knp, fast_backend):
             assert list(inspect.signature(getattr(backend, name)).parameters) == want
 
 
-def test_backends_agree(branch_case):
-    """Same kernels, same values: the compiled dot-form and regressors equal the numpy
-    backend's to rounding (the compiler may fuse a·b + c)."""
-    pytest.importorskip("numba")
-    from sixdof_id.kernels import compiled
+def test_backends_agree(branch_case, fast_backend):
+    """Same kernels, same values: the compiled and native dot-form and regressors equal the
+    numpy backend's to rounding (numba may fuse a·b + c)."""
+    compiled = fast_backend
 
     robot, s = branch_case.robot, branch_case.samples
     m, J = robot.masses() * 1.1, robot.inertias() * 0.9  # inconsistent: residuals ≠ 0

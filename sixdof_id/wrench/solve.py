@@ -828,8 +828,9 @@ def solve_stream(
     chunk_rows = options.chunk_rows or STREAM_CHUNK_ROWS
     opts = data_options(robot)
     structural = structural_analysis(robot)
-    # the compiled kernels or not: decided once for the whole record, not per chunk
-    use_jit = fast.jit_module(estimate_rows(path) or 0) is not None
+    # the compiled kernels (True) or the default backend (None): decided once for the whole
+    # record, not per chunk
+    use_jit = fast.jit_module(estimate_rows(path) or 0) is not None or None
     stats = None
     times = []
     notes: list[str] = []

@@ -160,7 +160,9 @@ def jit_module(n: int, jit: bool | None = None):
             )
 
             raise ConfigError(f"environment variable {JIT_ENV}={raw!r}: expected 0, 1 or auto")
-        if mode is False or (mode is None and n < _auto_min_samples(n)):
+        if mode is False or (
+            mode is None and (native_module() is not None or n < _auto_min_samples(n))
+        ):
             return None
     elif not jit:
         return None
@@ -176,14 +178,49 @@ def jit_module(n: int, jit: bool | None = None):
     return None
 
 
+#: environment variable: ``0`` turns the native backend off (the numpy backend runs
+#: instead), ``1`` requires it (ImportError where it was not built), ``auto``/unset uses it
+#: where it was built
+NATIVE_ENV = "SIXDOF_ID_NATIVE"
+_native_error: ImportError | None = None
+
+
+def native_module():
+    """:mod:`sixdof_id.kernels.native` (the C kernels built at install), or None where it was
+    not built or :data:`NATIVE_ENV` is ``0``; ImportError where it is ``1`` and missing."""
+    global _native_error
+    raw = os.environ.get(NATIVE_ENV, "auto")
+    mode = _JIT_MODES.get(raw.strip().lower(), "invalid")
+    if mode == "invalid":
+        from sixdof_id.errors import ConfigError  # the CLI reports it in one sentence
+
+        raise ConfigError(f"environment variable {NATIVE_ENV}={raw!r}: expected 0, 1 or auto")
+    if mode is False:
+        return None
+    if _native_error is None:
+        try:
+            from sixdof_id.kernels import native as module
+
+            return module
+        except ImportError as exc:  # not built (no C compiler at install): numpy
+            _native_error = exc
+    if mode:
+        raise ImportError(f"the native kernels were not built ({_native_error})")
+    return None
+
+
 def select_backend(n_samples: int, jit: bool | None = None):
     """The backend module for a call on ``n_samples`` samples (like scipy ``Rotation``).
 
-    jit : True (the compiled backend; ImportError without numba), False (numpy), or None:
-    the rule of :func:`jit_module` (``SIXDOF_ID_JIT``, and a size from which numba's import
-    and cache load pay for themselves).
+    jit : True (the compiled backend; ImportError without numba), False (the numpy
+    reference), or None: the compiled backend where :data:`JIT_ENV` is ``1``, else the
+    native one (:func:`native_module`, built at install), else the rule of
+    :func:`jit_module` (a size from which numba's import and cache load pay for
+    themselves), else numpy.
     """
     module = jit_module(n_samples, jit)
+    if module is None and jit is None:
+        module = native_module()
     if module is None:
         from sixdof_id.kernels import numpy as module
     return module
@@ -318,6 +355,8 @@ def normal_statistics(robot, state, force, moment, *, jit: bool | None = None) -
 
     n, nb = state.acc.shape[:2]
     jm = jit_module(n, jit)
+    if jm is None and jit is None:
+        jm = native_module()
     if jm is None:
         return from_regressors(regressors(robot, state, force, moment, jit=False))
     L, ow, od = raw_state(state)

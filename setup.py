@@ -1,0 +1,33 @@
+"""The native kernels, built at install time (issue 17); everything else is in pyproject.toml.
+
+The extension is optional: where no C compiler is found, or the build fails, ``pip install``
+still succeeds and the solve kernels run on the numpy backend, 2–5× slower on long records
+(``python -c "import sixdof_id.kernels.native"`` fails there).  -ffp-contract=off keeps
+a·b + c two roundings, as numpy computes it, so the native and numpy backends agree to the
+last bit where their operations agree (-O3 reorders no floating-point arithmetic).
+"""
+
+import sys
+
+from setuptools import Extension, setup
+
+if sys.platform == "win32":
+    _ARGS = ["/O2", "/fp:precise"]
+else:
+    _ARGS = ["-O3", "-std=c99", "-ffp-contract=off", "-fno-strict-aliasing"]
+
+setup(
+    ext_modules=[
+        Extension(
+            "sixdof_id.kernels._native",
+            sources=[
+                "sixdof_id/kernels/csrc/module.c",
+                "sixdof_id/kernels/csrc/regressors.c",
+                "sixdof_id/kernels/csrc/dot_form.c",
+            ],
+            depends=["sixdof_id/kernels/csrc/body.h", "sixdof_id/kernels/csrc/native.h"],
+            extra_compile_args=_ARGS,
+            optional=True,
+        )
+    ]
+)

@@ -1,0 +1,199 @@
+"""The native backend of the kernels: C, compiled when the package is installed (issue 17).
+
+The per-sample kernels of :mod:`sixdof_id.kernels.body` and
+:mod:`sixdof_id.kernels.dot_form`, written in C with the same operations in the same order
+(``kernels/csrc``: ``body.h``, ``dot_form.c``, ``regressors.c``), built by ``setup.py`` as
+the extension ``sixdof_id.kernels._native`` with ``-ffp-contract=off``: the results agree
+with the numpy backend to rounding, and to the last bit where both form the same
+operations (tests/test_native.py).  There is nothing to compile at run time and no import
+beyond the standard library's ``ctypes``: a fresh process pays about a millisecond to load
+it, where numba (the ``[jit]`` extra, :mod:`sixdof_id.kernels.compiled`) pays about a
+CPU-second to import and load its cache, and minutes on its first compile.
+
+The extension is optional.  Where the install found no C compiler, importing this module
+raises ImportError and :func:`~sixdof_id.wrench.structured.select_backend` falls back to the
+numpy backend (same results, 3–5× slower on long records).  ``SIXDOF_ID_NATIVE=0`` turns
+the native backend off (the numpy backend then runs, e.g. to compare the two).
+
+The functions are those of :mod:`sixdof_id.kernels.compiled` (same arguments, same arrays
+returned): :func:`dot_form`, :func:`data_rows`, :func:`regressors` and
+:func:`normal_statistics`.  ctypes releases the GIL for every call, so :func:`run` splits a
+long record into contiguous sample ranges on :func:`n_threads` threads; each writes its own
+rows, and the normal statistics are summed per fixed block of :data:`STATS_BLOCK` samples,
+so every result is bit-for-bit the same for any number of threads.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import threading
+
+import numpy as np
+
+from sixdof_id.kernels import _native  # ImportError where the extension was not built
+from sixdof_id.kernels import dot_form as dot_kernel
+from sixdof_id.kernels.numpy import geometry, regressor_arrays
+
+__all__ = ["data_rows", "dot_form", "geometry", "normal_statistics", "regressors", "n_threads"]
+
+#: environment variable: the threads of the native sample loops (default: the CPUs this
+#: process may run on); ``1`` runs them in the calling thread
+THREADS_ENV = "SIXDOF_ID_NATIVE_THREADS"
+#: fewest samples per thread (smaller calls run in fewer threads)
+MIN_PER_THREAD = 8192
+#: samples per partial sum of :func:`normal_statistics` (fixed: the sums do not depend on
+#: the number of threads); the same block as the compiled backend's
+STATS_BLOCK = 4096
+#: per body: x·x, x·y, y·y per direction (9), WᵀW (9, row-major), Wᵀt (3), tᵀt (1)
+N_STATS = 22
+
+_lib = ctypes.CDLL(_native.__file__)
+_I64 = ctypes.c_int64
+_I32 = ctypes.c_int32
+_F64 = ctypes.c_double
+_P = ctypes.c_void_p
+
+
+def _declare(name, *argtypes):
+    fn = getattr(_lib, name)
+    fn.argtypes = argtypes
+    fn.restype = ctypes.c_int
+    return fn
+
+
+_dot_samples = _declare(
+    "sx_dot_samples", _I64, _I64, _I64, _I64, *[_P] * 11, _F64, _F64, _I32, *[_P] * 9
+)
+_data_rows_samples = _declare(
+    "sx_data_rows_samples", _I64, _I64, _I64, _I64, *[_P] * 7, _I32, _I32, *[_P] * 6
+)
+_regressors_samples = _declare("sx_regressors_samples", _I64, _I64, _I64, _I64, *[_P] * 14)
+_stats_blocks = _declare("sx_stats_blocks", _I64, _I64, _I64, _I64, _I64, *[_P] * 11)
+
+
+def n_threads(n: int) -> int:
+    """Threads for a call on n samples: :data:`THREADS_ENV`, else the usable CPUs, and at
+    most one per :data:`MIN_PER_THREAD` samples."""
+    raw = os.environ.get(THREADS_ENV, "").strip()
+    if raw:
+        if not raw.isdigit() or int(raw) < 1:
+            from sixdof_id.errors import ConfigError  # the CLI reports it in one sentence
+
+            raise ConfigError(
+                f"environment variable {THREADS_ENV}={raw!r}: expected a positive integer"
+            )
+        t = int(raw)
+    else:
+        try:
+            t = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):  # not Linux
+            t = os.cpu_count() or 1
+    return max(1, min(t, n // MIN_PER_THREAD))
+
+
+def _ptr(a) -> int | None:
+    """The data address of a C-contiguous array (None for None)."""
+    return None if a is None else a.ctypes.data
+
+
+def _c(a, dtype=np.float64) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=dtype)
+
+
+def run(kernel, n: int, head: tuple, tail: tuple, min_per_thread: int = MIN_PER_THREAD):
+    """kernel(i0, i1, *head, *tail) over the ranges of 0:n, one per thread (at most one
+    thread per ``min_per_thread`` units); raises MemoryError if a kernel could not allocate
+    its scratch."""
+    t = n_threads(n * MIN_PER_THREAD // max(1, min_per_thread))
+    bounds = [n * k // t for k in range(t + 1)]
+    codes = [0] * t
+
+    def work(k):
+        codes[k] = kernel(bounds[k], bounds[k + 1], *head, *tail)
+
+    threads = [threading.Thread(target=work, args=(k,), daemon=True) for k in range(1, t)]
+    for th in threads:
+        th.start()
+    work(0)
+    for th in threads:
+        th.join()
+    if any(codes):
+        raise MemoryError("the native kernels could not allocate their work arrays")
+
+
+def _inputs(*arrays):
+    return tuple(_c(a) for a in arrays)
+
+
+# ---------------------------------------------------------------------------------------
+# the dot-form kernel
+# ---------------------------------------------------------------------------------------
+def dot_form(
+    geo, L, omega, omegadot, acc, moment, *, rank_rtol, gnorm, want_qddot=False, chunk=None
+):
+    """Every output of ``wrench.structured.multipliers_and_closing`` (``dot`` form) at every
+    sample: ``kernels.compiled.dot_form`` (same arguments and dict; ``chunk`` does not apply)."""
+    parent, hv, hs, m, J, g, kid_ptr, kid = geo
+    n, nb = L.shape[:2]
+    nh = parent.shape[0]
+    lam = np.empty((n, 6 * nh))
+    mom = np.empty((n, nh, 3))
+    res, smin, close, dres, drel = (np.empty(n) for _ in range(5))
+    rank_def = np.empty(n, dtype=np.int64)
+    qdd = np.empty((n, 7 * nb)) if want_qddot else None
+    data = _inputs(L, omega, omegadot, acc, moment)
+    keep = (_c(parent, np.int64), _c(hv), _c(hs), _c(m), _c(J), _c(g), *data)
+    head = (nb, nh, *map(_ptr, keep), float(rank_rtol), float(gnorm), int(bool(want_qddot)))
+    outs = (lam, mom, res, smin, rank_def, close, dres, drel, qdd)
+    run(_dot_samples, n, head, tuple(map(_ptr, outs)))
+    return dict(zip(dot_kernel.OUTPUTS, outs, strict=True))
+
+
+def data_rows(geo, L, omega, omegadot, acc, *, paper=False, term_scale=False, chunk=None):
+    """Φ_q·q̈ − ζ of every hinge row at every sample: the dict of ``kernels.numpy.data_rows``
+    (same arguments; ``chunk`` does not apply)."""
+    parent, hv, hs, m, J, g, kid_ptr, kid = geo
+    n, nb = L.shape[:2]
+    nh = parent.shape[0]
+    rows = np.empty((n, 6 * nh))
+    scale = np.empty((n, 6 * nh)) if term_scale else None
+    fro, zn, dres, drel = (np.empty(n) for _ in range(4))
+    keep = (_c(parent, np.int64), _c(hv), _c(hs), *_inputs(L, omega, omegadot, acc))
+    head = (nb, nh, *map(_ptr, keep), int(bool(paper)), int(bool(term_scale)))
+    outs = (rows, scale, fro, zn, dres, drel)
+    run(_data_rows_samples, n, head, tuple(map(_ptr, outs)))
+    return dict(zip(dot_kernel.DATA_ROWS_OUTPUTS, outs, strict=True))
+
+
+# ---------------------------------------------------------------------------------------
+# regressors and their normal statistics
+# ---------------------------------------------------------------------------------------
+def regressors(geo, L, omega, omegadot, acc, force, moment, chunk=None):
+    """(x, y, W, t) of every body with memory (nb, 3, n), (nb, 3, n), (nb, 3, 3, n),
+    (nb, 3, n): ``kernels.compiled.regressors`` (same arguments; ``chunk`` does not apply)."""
+    parent, hv, hs, m, J, g, kid_ptr, kid = geo
+    n, nb = L.shape[:2]
+    x, y, W, t = regressor_arrays(nb, n)
+    keep = (_c(hv), _c(g), _c(kid_ptr, np.int64), _c(kid, np.int64))
+    keep += _inputs(L, omega, omegadot, acc, force, moment)
+    run(_regressors_samples, n, (n, nb, *map(_ptr, keep)), tuple(map(_ptr, (x, y, W, t))))
+    return x, y, W, t
+
+
+def normal_statistics(geo, L, omega, omegadot, acc, force, moment):
+    """Σ over samples of the per-body products of the regressors of :func:`regressors`:
+    (nb, :data:`N_STATS`), as ``kernels.compiled.normal_statistics`` (summed per block of
+    :data:`STATS_BLOCK` samples in C, and over the blocks, in order, here)."""
+    parent, hv, hs, m, J, g, kid_ptr, kid = geo
+    n, nb = L.shape[:2]
+    nblk = (n + STATS_BLOCK - 1) // STATS_BLOCK
+    part = np.zeros((nblk, nb, N_STATS))
+    keep = (_c(hv), _c(g), _c(kid_ptr, np.int64), _c(kid, np.int64))
+    keep += _inputs(L, omega, omegadot, acc, force, moment)
+    head = (n, nb, STATS_BLOCK, *map(_ptr, keep))
+    run(_stats_blocks, nblk, head, (part.ctypes.data,), max(1, MIN_PER_THREAD // STATS_BLOCK))
+    out = np.zeros((nb, N_STATS))
+    for k in range(nblk):
+        out += part[k]
+    return out

@@ -1,0 +1,135 @@
+"""The native (C) backend of the kernels (issue 17): built at install, chosen by default.
+
+Against the numpy backend (the reference, the same operations in the same order): the
+regressors bit for bit, the normal statistics and the dot form to rounding, on the paper
+robot and a branched tree, over sample ranges that split into several threads and a
+partial block; the choice of backend and its environment switches.  Seeded RNG throughout.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from sixdof_id.kernels import numpy as knp
+from sixdof_id.wrench import structured
+
+if os.environ.get(structured.NATIVE_ENV, "").strip() == "0":
+    pytest.skip("SIXDOF_ID_NATIVE=0: the native backend is off", allow_module_level=True)
+
+from sixdof_id.kernels import native  # noqa: E402  (an ImportError: the install built no C)
+
+
+def random_inputs(robot, n, seed):
+    """Random unit Λ and world ω, ω̇, a, F, M of every body (n samples)."""
+    rng = np.random.default_rng(seed)
+    nb = robot.n_bodies
+    L = rng.standard_normal((n, nb, 4))
+    L /= np.linalg.norm(L, axis=-1, keepdims=True)
+    return (L, *(rng.standard_normal((n, nb, 3)) for _ in range(5)))
+
+
+@pytest.fixture(params=["paper", "branch"])
+def robot(request, paper_robot, branch_robot):
+    return {"paper": paper_robot, "branch": branch_robot}[request.param]
+
+
+def test_regressors_are_bitwise_the_numpy_ones(robot):
+    """Same operations in the same order and no fused multiply-add: equal to the last bit,
+    on a length that is no multiple of the C block (512) or the numpy block (4096)."""
+    L, W, D, A, F, M = random_inputs(robot, 5003, seed=1)
+    geo = knp.geometry(robot, robot.masses(), robot.inertias())
+    for a, b in zip(
+        native.regressors(geo, L, W, D, A, F, M),
+        knp.regressors(geo, L, W, D, A, F, M),
+        strict=True,
+    ):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_normal_statistics_equal_the_sums_of_the_regressors(robot):
+    L, W, D, A, F, M = random_inputs(robot, 9001, seed=2)
+    geo = knp.geometry(robot, robot.masses(), robot.inertias())
+    x, y, Wr, t = knp.regressors(geo, L, W, D, A, F, M)
+    S = native.normal_statistics(geo, L, W, D, A, F, M)
+    want = np.concatenate(
+        [
+            np.einsum("bdn,bdn->bd", x, x),
+            np.einsum("bdn,bdn->bd", x, y),
+            np.einsum("bdn,bdn->bd", y, y),
+            np.einsum("brkn,brln->bkl", Wr, Wr).reshape(-1, 9),
+            np.einsum("brkn,brn->bk", Wr, t),
+            np.einsum("brn,brn->b", t, t)[:, None],
+        ],
+        axis=1,
+    )
+    np.testing.assert_allclose(S, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
+
+
+@pytest.mark.parametrize("want_qddot", [False, True])
+def test_dot_form_equals_numpy_on_random_states(robot, want_qddot):
+    """Random (inconsistent) states: every output equal to the numpy backend's to
+    rounding, the rank verdicts equal."""
+    L, W, D, A, F, M = random_inputs(robot, 3001, seed=3)
+    geo = knp.geometry(robot, robot.masses() * 1.2, robot.inertias() * 0.8)
+    kw = {"rank_rtol": 1e-10, "gnorm": 9.80665, "want_qddot": want_qddot}
+    a = native.dot_form(geo, L, W, D, A, M, **kw)
+    b = knp.dot_form(geo, L, W, D, A, M, chunk=1000, **kw)
+    for key in ("lam", "moment", "res", "smin", "close", "dres", "drel", "qdd"):
+        if b[key] is None:
+            assert a[key] is None
+            continue
+        np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-12 * np.abs(b[key]).max(),
+                                   err_msg=key)  # fmt: skip
+    np.testing.assert_array_equal(a["rank_def"], b["rank_def"])
+
+
+@pytest.mark.parametrize("paper", [False, True])
+def test_data_rows_equal_numpy_on_random_states(robot, paper):
+    L, W, D, A, F, M = random_inputs(robot, 2001, seed=4)
+    geo = knp.geometry(robot, robot.masses(), robot.inertias())
+    a = native.data_rows(geo, L, W, D, A, paper=paper, term_scale=True)
+    b = knp.data_rows(geo, L, W, D, A, paper=paper, term_scale=True, chunk=700)
+    for key in ("rows", "scale", "fro", "zeta", "dres", "drel"):
+        np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-12 * np.abs(b[key]).max(),
+                                   err_msg=key)  # fmt: skip
+    assert native.data_rows(geo, L, W, D, A, paper=paper)["scale"] is None
+
+
+def test_thread_count_does_not_change_the_result(monkeypatch, paper_robot):
+    """Three threads on 3·8192 + 5 samples, against one: identical outputs (each thread
+    writes its own rows; the statistics are summed per fixed block)."""
+    L, W, D, A, F, M = random_inputs(paper_robot, 3 * native.MIN_PER_THREAD + 5, seed=5)
+    geo = knp.geometry(paper_robot, paper_robot.masses(), paper_robot.inertias())
+    kw = {"rank_rtol": 1e-10, "gnorm": 9.80665, "want_qddot": True}
+
+    def everything():
+        d = native.dot_form(geo, L, W, D, A, M, **kw)
+        r = native.regressors(geo, L, W, D, A, F, M)
+        s = native.normal_statistics(geo, L, W, D, A, F, M)
+        return [v for v in d.values()] + list(r) + [s]
+
+    monkeypatch.setenv(native.THREADS_ENV, "3")
+    assert native.n_threads(len(L)) == 3
+    many = everything()
+    monkeypatch.setenv(native.THREADS_ENV, "1")
+    for a, b in zip(everything(), many, strict=True):
+        np.testing.assert_array_equal(a, b)
+    monkeypatch.setenv(native.THREADS_ENV, "two")
+    with pytest.raises(ValueError, match="SIXDOF_ID_NATIVE_THREADS='two'"):
+        native.n_threads(10**5)
+
+
+def test_select_backend_prefers_native(monkeypatch):
+    monkeypatch.delenv(structured.NATIVE_ENV, raising=False)
+    monkeypatch.delenv(structured.JIT_ENV, raising=False)
+    assert structured.select_backend(10) is native
+    assert structured.select_backend(10**6) is native  # numba's start-up is never needed
+    assert structured.select_backend(10, jit=False) is knp  # the reference, on request
+    monkeypatch.setenv(structured.NATIVE_ENV, "0")
+    assert structured.select_backend(10) is knp
+    monkeypatch.setenv(structured.NATIVE_ENV, "perhaps")
+    with pytest.raises(ValueError, match="SIXDOF_ID_NATIVE='perhaps': expected 0, 1 or auto"):
+        structured.select_backend(10)
