@@ -103,7 +103,10 @@ def both_paths(robot, state, moment, m, J, **kw):
 # dispatch
 # ---------------------------------------------------------------------------------------
 def test_dispatch_rule(monkeypatch):
+    """The rule of ``auto`` where the native kernels are off (or were not built); where they
+    are on, ``auto`` never imports numba (last lines)."""
     monkeypatch.delenv(fast.JIT_ENV, raising=False)
+    monkeypatch.setenv(fast.NATIVE_ENV, "0")
     big, small = fast.JIT_MIN_SAMPLES, fast.JIT_MIN_SAMPLES - 1
     assert fast.jit_module(small) is None
     assert fast.jit_module(big) is jit
@@ -124,11 +127,15 @@ def test_dispatch_rule(monkeypatch):
     monkeypatch.setattr(fast, "JIT_MIN_SAMPLES", 5)
     monkeypatch.setenv(fast.JIT_ENV, "auto")
     assert fast.jit_module(5) is jit and fast.jit_module(4) is None
+    monkeypatch.setenv(fast.NATIVE_ENV, "auto")
+    if fast.native_module() is not None:
+        assert fast.jit_module(10**7) is None
+        assert fast.jit_module(10**7, True) is jit
 
 
 def test_env_forces_the_jit_path(monkeypatch, case):
-    """SIXDOF_ID_JIT=1 sends a small solve through the compiled kernel, SIXDOF_ID_JIT=0
-    through the numpy backend (component-major output); neither builds the state's
+    """SIXDOF_ID_JIT=1 sends a small solve through the compiled kernel, SIXDOF_ID_JIT=0 with
+    SIXDOF_ID_NATIVE=0 through the numpy backend (component-major output); neither builds the state's
     (n, nb, 3, 3) rotation arrays (both compute A(Λ) from Λ inside the kernel)."""
     robot, s = case.robot, case.samples
     m, J = perturbed_parameters(robot)
@@ -138,6 +145,7 @@ def test_env_forces_the_jit_path(monkeypatch, case):
     assert not {"A", "omega_b", "omegadot_b", "Ldot", "Lddot"} & set(vars(st))
     assert a.lam.flags.c_contiguous  # the kernel's sample-major output
     monkeypatch.setenv(fast.JIT_ENV, "0")
+    monkeypatch.setenv(fast.NATIVE_ENV, "0")  # else the native kernels (sample-major too)
     b = fast.multipliers_and_closing(robot, st, s.moment, m, J)
     assert not {"A", "omega_b", "omegadot_b", "Ldot", "Lddot"} & set(vars(st))
     assert not b.lam.flags.c_contiguous

@@ -106,6 +106,7 @@ def _fresh_jit_choice(env_cache: Path, n: int) -> list[str]:
         f"print(fast.jit_module({n}) is None, 'numba' in sys.modules)"
     )
     env = {k: v for k, v in os.environ.items() if k != fast.JIT_ENV}
+    env[fast.NATIVE_ENV] = "0"  # the rule for installs without the native kernels
     env[cache.CACHE_ENV] = str(env_cache)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
     out = subprocess.run(
