@@ -135,8 +135,8 @@ def test_dispatch_rule(monkeypatch):
 
 def test_env_forces_the_jit_path(monkeypatch, case):
     """SIXDOF_ID_JIT=1 sends a small solve through the compiled kernel, SIXDOF_ID_JIT=0 with
-    SIXDOF_ID_NATIVE=0 through the numpy backend (component-major output); neither builds the state's
-    (n, nb, 3, 3) rotation arrays (both compute A(Λ) from Λ inside the kernel)."""
+    SIXDOF_ID_NATIVE=0 through the numpy backend (component-major output); neither builds
+    the state's (n, nb, 3, 3) rotation arrays (both compute A(Λ) from Λ in the kernel)."""
     robot, s = case.robot, case.samples
     m, J = perturbed_parameters(robot)
     monkeypatch.setenv(fast.JIT_ENV, "1")

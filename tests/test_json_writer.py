@@ -147,3 +147,40 @@ def test_padded_tokens_are_as_wide_as_the_longest_number():
     ]  # fmt: skip
     assert _tokens(np.array([1.0]), 5).shape == (1, 5)  # at least the width asked
     assert _tokens(np.empty((0, 3)), 4).shape == (0, 3, 4)
+
+
+@pytest.mark.parametrize("block", [1, 5, 4096])
+def test_native_and_numpy_writers_write_the_same_bytes(result, monkeypatch, block):
+    """The native record writer (``kernels.native.json_records``, the default where the C
+    kernels were built) and the numpy one (SIXDOF_ID_NATIVE=0): byte-identical files, with
+    non-finite values and numbers of every length."""
+    res = result
+    lam, force = res.lam.copy(), res.force.copy()
+    try:
+        res.lam[1, 4], res.lam[2, 0], res.force[3, 1, 2] = np.nan, -2.2250738585072014e-308, np.inf
+        monkeypatch.setenv("SIXDOF_ID_NATIVE", "0")
+        ref = io.StringIO()
+        res.write_json(ref, block=block)
+        monkeypatch.setenv("SIXDOF_ID_NATIVE", "auto")
+        got = io.StringIO()
+        res.write_json(got, block=block)
+        assert got.getvalue() == ref.getvalue()
+    finally:
+        res.lam[:], res.force[:] = lam, force
+
+
+def test_a_write_error_reaches_the_caller(result):
+    """The background writer's failure (a full disk) is raised by write_json, not lost in
+    its thread, and the thread ends."""
+    import threading
+
+    class Full(io.StringIO):
+        def write(self, s):
+            if self.tell() > 1000:
+                raise OSError(28, "No space left on device")
+            return super().write(s)
+
+    before = threading.active_count()
+    with pytest.raises(OSError, match="No space left"):
+        result.write_json(Full(), block=2)
+    assert threading.active_count() == before

@@ -133,3 +133,22 @@ def test_select_backend_prefers_native(monkeypatch):
     monkeypatch.setenv(structured.NATIVE_ENV, "perhaps")
     with pytest.raises(ValueError, match="SIXDOF_ID_NATIVE='perhaps': expected 0, 1 or auto"):
         structured.select_backend(10)
+
+
+def test_json_records_puts_the_numbers_in_their_slots():
+    """Two samples, three values each, a template time · value 2 · value 0: the literal
+    segments and numbers in order; a buffer too small and a count that does not match the
+    arrays are refused (never a partial or shifted record)."""
+    lit = b"<t=|v2=|v0=|>"
+    off = np.array([0, 3, 7, 11, 13])  # segments '<t=', '|v2=', '|v0=', '|>'
+    slot = np.array([-1, 2, 0])
+    out = np.zeros(200, np.uint8)
+    w = native.json_records(b"[0.5,1e-05]", b"[1,2,3,-4.25,null,6]", 2, 3, lit, off, slot, out)
+    assert bytes(out[:w]) == b"<t=0.5|v2=3|v0=1|><t=1e-05|v2=6|v0=-4.25|>"
+    with pytest.raises(ValueError, match="do not fit"):
+        native.json_records(b"[0.5,1]", b"[1,2,3,4,5,6]", 2, 3, lit, off, slot, out[:20])
+    with pytest.raises(ValueError, match="expected JSON arrays of 2 and 6 numbers"):
+        native.json_records(b"[0.5,1]", b"[1,2,3,4,5]", 2, 3, lit, off, slot, out)
+    with pytest.raises(ValueError, match="expected JSON arrays"):
+        native.json_records(b"[0.5]", b"[1,2,3,4,5,6]", 2, 3, lit, off, slot, out)
+    assert native.json_records(b"[]", b"[]", 0, 3, lit, off, slot, out) == 0

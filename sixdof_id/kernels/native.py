@@ -35,7 +35,10 @@ from sixdof_id.kernels import _native  # ImportError where the extension was not
 from sixdof_id.kernels import dot_form as dot_kernel
 from sixdof_id.kernels.numpy import geometry, regressor_arrays
 
-__all__ = ["data_rows", "dot_form", "geometry", "normal_statistics", "regressors", "n_threads"]
+__all__ = [
+    "data_rows", "dot_form", "geometry", "json_records", "normal_statistics", "regressors",
+    "n_threads",
+]  # fmt: skip
 
 #: environment variable: the threads of the native sample loops (default: the CPUs this
 #: process may run on); ``1`` runs them in the calling thread
@@ -70,6 +73,11 @@ _data_rows_samples = _declare(
 )
 _regressors_samples = _declare("sx_regressors_samples", _I64, _I64, _I64, _I64, *[_P] * 14)
 _stats_blocks = _declare("sx_stats_blocks", _I64, _I64, _I64, _I64, _I64, *[_P] * 11)
+_json_records = _declare(
+    "sx_json_records", ctypes.c_char_p, _I64, ctypes.c_char_p, _I64, _I64, _I64,
+    ctypes.c_char_p, _P, _P, _I64, _P, _I64,
+)  # fmt: skip
+_json_records.restype = ctypes.c_int64
 
 
 def n_threads(n: int) -> int:
@@ -197,3 +205,30 @@ def normal_statistics(geo, L, omega, omegadot, acc, force, moment):
     for k in range(nblk):
         out += part[k]
     return out
+
+
+# ---------------------------------------------------------------------------------------
+# JSON records (the writer of wrench.solve.SolveResult.write_json)
+# ---------------------------------------------------------------------------------------
+def json_records(times: bytes, values: bytes, n: int, k: int, lit: bytes, off, slot, out):
+    """The JSON records of n samples into ``out`` (uint8, C-contiguous); returns the number
+    of bytes written.
+
+    times, values : JSON arrays of the n sample times and the n·k values (sample-major), as
+    orjson writes them.  The records of a sample are lit[off[s]:off[s + 1]] for s = 0..nslot
+    with slot s between segments s and s + 1: the time (slot −1) or value slot[s] of the
+    sample.  Raises ValueError if ``out`` is too small or the arrays do not hold n and n·k
+    numbers, MemoryError if the scratch could not be allocated."""
+    off = _c(off, np.int64)
+    slot = _c(slot, np.int64)
+    if out.dtype != np.uint8 or not out.flags.c_contiguous or not out.flags.writeable:
+        raise ValueError("out must be a writeable C-contiguous uint8 array")
+    w = _json_records(times, len(times), values, len(values), n, k, lit, off.ctypes.data,
+                      slot.ctypes.data, len(slot), out.ctypes.data, out.size)  # fmt: skip
+    if w == -1:
+        raise MemoryError("the JSON writer could not allocate its scratch")
+    if w == -2:
+        raise ValueError("the JSON records do not fit the output buffer")
+    if w < 0:
+        raise ValueError(f"expected JSON arrays of {n} and {n * k} numbers")
+    return int(w)

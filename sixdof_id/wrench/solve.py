@@ -154,60 +154,71 @@ class SolveResult:
         record per line, ``block`` samples at a time, so memory does not grow with the
         number of samples.  Numbers are the shortest round-trip representation
         (:func:`json_tokens`), formatted in bulk: every sample's records are one fixed byte
-        template whose number slots numpy fills with the NUL-padded numbers, and the NUL
-        bytes are then dropped in one pass (no padding is written).
+        template whose number slots are filled with the numbers in one pass by the native
+        writer (``kernels.native.json_records``) or, without it, by numpy with NUL-padded
+        numbers whose padding is then dropped (no padding is written).  A thread writes
+        each block while the next is formatted (:class:`_BackgroundWriter`).
         """
         import json
 
         n = len(self.times)
         if len(self.lam) < n:
             raise ValueError("this result kept λ of the first samples only; no full JSON")
-        out = _text_writer(fh)
-        names = [b.name for b in self.robot.bodies]
-        hinges = [j.name for j in self.robot.joints]
-        nh = len(hinges)
-        child = [names[j.child_index] for j in self.robot.joints]
-        out('{\n"sample_times": ')
-        out(json_array(self.times))
-        out(',\n"parameters": ')
-        out(json.dumps([e.record() for e in self.identification.estimates], indent=1))
-        mult = _RecordTemplate(
-            [
-                ["{", '"time": ', None, ", ", f'"body": {json.dumps(child[j])}, ',
-                 f'"index": {k + 1}, ', '"value": ', 6 * j + k, "}"]
-                for j in range(nh)
-                for k in range(6)
-            ]
-        )  # fmt: skip
-        keys = ("FX", "FY", "FZ", "MX", "MY", "MZ")
-        wren = _RecordTemplate(
-            [
-                ["{", '"time": ', None, ", ", f'"hinge": {json.dumps(hinges[j])}']
-                + [x for k, key in enumerate(keys) for x in (f', "{key}": ', 6 * j + k)]
-                + ["}"]
-                for j in range(nh)
-            ]
-        )
-        for key, template, values in (
-            ("multipliers", mult, lambda i0, i1: self.lam[i0:i1]),
-            (
-                "constraint_wrenches",
-                wren,
-                lambda i0, i1: np.concatenate(
-                    [self.force[i0:i1], self.moment[i0:i1]], axis=2
-                ).reshape(i1 - i0, 6 * nh),
-            ),
-        ):
-            out(f',\n"{key}": [')
-            for i0 in range(0, n, block):
-                i1 = min(n, i0 + block)
-                text = template.fill(_tokens(self.times[i0:i1]), _tokens(values(i0, i1)))
-                out(text[1:] if i0 == 0 else text)  # no separator before the first record
-                del text
-            out("\n]")
-        out(',\n"diagnostics": ')
-        out(json.dumps(self.diagnostics(), indent=1, allow_nan=False))
-        out("\n}\n")
+        with _BackgroundWriter(_text_writer(fh)) as writer:
+            out = writer.put
+            names = [b.name for b in self.robot.bodies]
+            hinges = [j.name for j in self.robot.joints]
+            nh = len(hinges)
+            child = [names[j.child_index] for j in self.robot.joints]
+            out('{\n"sample_times": ')
+            out(json_array(self.times))
+            out(',\n"parameters": ')
+            out(json.dumps([e.record() for e in self.identification.estimates], indent=1))
+            mult = _RecordTemplate(
+                [
+                    ["{", '"time": ', None, ", ", f'"body": {json.dumps(child[j])}, ',
+                     f'"index": {k + 1}, ', '"value": ', 6 * j + k, "}"]
+                    for j in range(nh)
+                    for k in range(6)
+                ]
+            )  # fmt: skip
+            keys = ("FX", "FY", "FZ", "MX", "MY", "MZ")
+            wren = _RecordTemplate(
+                [
+                    ["{", '"time": ', None, ", ", f'"hinge": {json.dumps(hinges[j])}']
+                    + [x for k, key in enumerate(keys) for x in (f', "{key}": ', 6 * j + k)]
+                    + ["}"]
+                    for j in range(nh)
+                ]
+            )
+            native = _native_json()
+            for key, template, values in (
+                ("multipliers", mult, lambda i0, i1: self.lam[i0:i1]),
+                (
+                    "constraint_wrenches",
+                    wren,
+                    lambda i0, i1: np.concatenate(
+                        [self.force[i0:i1], self.moment[i0:i1]], axis=2
+                    ).reshape(i1 - i0, 6 * nh),
+                ),
+            ):
+                out(f',\n"{key}": [')
+                for i0 in range(0, n, block):
+                    i1 = min(n, i0 + block)
+                    if native is not None:
+                        buf = writer.buffer()
+                        text, buf = template.fill_native(
+                            native, self.times[i0:i1], values(i0, i1), buf
+                        )
+                    else:
+                        buf = None
+                        text = template.fill(_tokens(self.times[i0:i1]), _tokens(values(i0, i1)))
+                    out(text[1:] if i0 == 0 else text, buf)  # no separator before the first
+                    del text
+                out("\n]")
+            out(',\n"diagnostics": ')
+            out(json.dumps(self.diagnostics(), indent=1, allow_nan=False))
+            out("\n}\n")
 
 
 #: the longest shortest-repr of a double (``-2.2250738585072014e-308``): the width of
@@ -329,6 +340,118 @@ class _RecordTemplate:
             out[:, at : at + wv] = values[:, k]
         np.not_equal(buf, 0, out=keep)  # the template has no NUL: only the padding
         return memoryview(buf[keep])
+
+    def _segments(self):
+        """(literal bytes, segment offsets (nslot + 2), slots (nslot)) of one sample's
+        records for :meth:`fill_native`: slot −1 is the time, k ≥ 0 the k-th value."""
+        if not hasattr(self, "_native_layout"):
+            lit, off, slot = bytearray(), [0], []
+            for rec in self.records:
+                lit += b",\n"
+                for piece in rec:
+                    if piece is None or isinstance(piece, int):
+                        off.append(len(lit))
+                        slot.append(-1 if piece is None else piece)
+                    else:
+                        lit += piece
+            off.append(len(lit))
+            self._native_layout = (bytes(lit), np.array(off), np.array(slot))
+        return self._native_layout
+
+    def fill_native(self, native, times: np.ndarray, values: np.ndarray, buf=None):
+        """(the bytes of :meth:`fill`, the buffer that holds them) for the times (n,) and
+        values (n, k), formatted by orjson and put together by the native writer in one
+        pass (no padding, no mask), in ``buf`` (uint8) or a larger one where it is too
+        small or None."""
+        import orjson
+
+        n, k = values.shape
+        tt = orjson.dumps(np.ascontiguousarray(times, float), option=orjson.OPT_SERIALIZE_NUMPY)
+        vt = orjson.dumps(np.ascontiguousarray(values, float).reshape(-1),
+                          option=orjson.OPT_SERIALIZE_NUMPY)  # fmt: skip
+        lit, off, slot = self._segments()
+        uses = np.bincount(slot + 1, minlength=k + 1)  # the time's and each value's slots
+        cap = n * len(lit) + int(uses[0]) * len(tt) + int(uses[1:].max(initial=0)) * len(vt)
+        if buf is None or len(buf) < cap:
+            buf = np.empty(cap, np.uint8)
+        w = native.json_records(tt, vt, n, k, lit, off, slot, buf)
+        return memoryview(buf[:w]), buf
+
+
+class _BackgroundWriter:
+    """Blocks of output written by a thread, in order, while the caller formats the next.
+
+    ``put(data, buf)`` queues ``data`` for ``write``; ``buf`` (the array that holds it, or
+    None) comes back from :meth:`buffer` once written, so at most :data:`BUFFERS` block
+    buffers exist.  The thread's write releases the GIL, so the disk and the page cache
+    work beside the formatting.  A write error is raised in the caller at its next
+    ``put``/``buffer`` or at the end of the ``with`` block; the thread always ends with it.
+    """
+
+    BUFFERS = 2
+
+    def __init__(self, write):
+        import queue
+        import threading
+
+        self._write = write
+        self._todo: queue.Queue = queue.Queue()
+        self._free: queue.Queue = queue.Queue()
+        for _ in range(self.BUFFERS):
+            self._free.put(None)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="json-writer", daemon=True)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        self._todo.put(None)
+        self._thread.join()
+        if exc_type is None:
+            self._raise()
+        return False
+
+    def _raise(self):
+        if self._error is not None:
+            raise self._error
+
+    def _run(self):
+        while (item := self._todo.get()) is not None:
+            data, buf = item
+            if self._error is None:
+                try:
+                    self._write(data)
+                except BaseException as exc:  # raised in the caller
+                    self._error = exc
+            if buf is not None:
+                self._free.put(buf)
+
+    def buffer(self):
+        """A block buffer once the thread is done with it (None: a new one is made)."""
+        buf = self._free.get()
+        self._raise()
+        return buf
+
+    def put(self, data, buf=None) -> None:
+        self._raise()
+        self._todo.put((data, buf))
+
+
+def _native_json():
+    """The native JSON record writer (``kernels.native.json_records``) where the native
+    kernels and orjson are both there, else None (the numpy writer of the same bytes)."""
+    from sixdof_id.wrench.structured import native_module
+
+    native = native_module()
+    if native is None:
+        return None
+    try:
+        import orjson  # noqa: F401
+    except ImportError:
+        return None
+    return native
 
 
 def _text_writer(fh):

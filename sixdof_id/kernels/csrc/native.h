@@ -46,4 +46,10 @@ int sx_stats_blocks(int64_t k0, int64_t k1, int64_t n, int64_t nb, int64_t block
                     const int64_t *kid, const double *L, const double *Wm, const double *Dm,
                     const double *ACC, const double *FRC, const double *MOM, double *part);
 
+/* the JSON records of n samples (json_records.c): returns the bytes written to out, -1
+ * (no memory), -2 (more than cap bytes) or -3 (tt, vt not n and n·k numbers) */
+int64_t sx_json_records(const char *tt, int64_t tt_len, const char *vt, int64_t vt_len,
+                        int64_t n, int64_t k, const char *lit, const int64_t *off,
+                        const int64_t *slot, int64_t nslot, char *out, int64_t cap);
+
 #endif
