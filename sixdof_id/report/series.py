@@ -66,6 +66,24 @@ def column_names(robot) -> list[str]:
     return cols + list(RESIDUAL_COLUMNS)
 
 
+def _column(pa, values, null=None):
+    """A pyarrow array over the numpy column ``values`` (float64, int64 or bool), null where
+    ``null`` is True, built from its buffers: no copy of a float or int column, and none of
+    ``pa.array``'s type inference (which imports pandas, 0.2 s, where it is installed)."""
+    values = np.ascontiguousarray(values)
+    n = len(values)
+    if values.dtype == bool:
+        kind, data = pa.bool_(), pa.py_buffer(np.packbits(values, bitorder="little"))
+    else:
+        kind = pa.float64() if values.dtype == np.float64 else pa.int64()
+        data = pa.py_buffer(values)
+    nulls = 0 if null is None else int(np.count_nonzero(null))
+    validity = None
+    if nulls:
+        validity = pa.py_buffer(np.packbits(~np.asarray(null, bool), bitorder="little"))
+    return pa.Array.from_buffers(kind, n, [validity, data], null_count=nulls)
+
+
 def _block(result, i0: int, i1: int):
     """The rows i0..i1 as a pyarrow Table."""
     import pyarrow as pa
@@ -74,8 +92,8 @@ def _block(result, i0: int, i1: int):
     valid = np.asarray(result.lam_valid[i0:i1], bool)
     invalid = ~valid
     arrays = [
-        pa.array(np.asarray(result.times[i0:i1], float)),
-        pa.array(np.asarray(result.interpolated[i0:i1], bool)),
+        _column(pa, np.asarray(result.times[i0:i1], float)),
+        _column(pa, np.asarray(result.interpolated[i0:i1], bool)),
     ]
     lam = np.asarray(result.lam[i0:i1], float).reshape(i1 - i0, nh, 6)
     wrench = np.concatenate(
@@ -85,7 +103,7 @@ def _block(result, i0: int, i1: int):
         for j in range(nh):
             for k in range(6):
                 col = np.ascontiguousarray(block[:, j, k])
-                arrays.append(pa.array(col, mask=invalid | ~np.isfinite(col)))
+                arrays.append(_column(pa, col, invalid | ~np.isfinite(col)))
     for data in (  # RESIDUAL_COLUMNS order
         result.multiplier_residual,
         result.data_residual,
@@ -93,9 +111,9 @@ def _block(result, i0: int, i1: int):
         result.closing_error,
     ):
         col = np.asarray(data[i0:i1], float)
-        arrays.append(pa.array(col, mask=~np.isfinite(col)))
-    arrays.append(pa.array(np.asarray(result.phi_q_rank[i0:i1], np.int64)))
-    arrays.append(pa.array(valid))
+        arrays.append(_column(pa, col, ~np.isfinite(col)))
+    arrays.append(_column(pa, np.asarray(result.phi_q_rank[i0:i1], np.int64)))
+    arrays.append(_column(pa, valid))
     return pa.Table.from_arrays(arrays, names=column_names(result.robot))
 
 
