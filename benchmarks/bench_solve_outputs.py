@@ -7,7 +7,9 @@ child), on a multisine record of the paper robot (``bench_solve.record_file``):
 
 * the user's script, ``baseline_pipeline.py`` (pandas.read_csv + a Python loop of
   Pinocchio's ``computeJointTorqueRegressor``) as a process, imports included: the
-  reference of the printed ratios; its in-process read + loop time is printed beside it;
+  reference of the printed ratios; its in-process read + loop time (best of ``--repeat``)
+  is printed beside it, and each row's last ratio ("in process") is that time over our
+  whole process (issue 17's bar: ≥ 1.0 for csv, ≥ 0.8 for the parquet series);
 * ``sixdof-id solve CONFIG DATA --times all`` of this checkout with ``--format csv -o``,
   ``--format json -o``, ``--format csv -o … --series S.parquet`` and ``… --series S.csv``.
 
@@ -55,9 +57,14 @@ def main(argv=None) -> int:
 
     base_cmd = [sys.executable, str(HERE / "baseline_pipeline.py"), str(path), "--seed", "0"]
     user = process_time_of(base_cmd, cli_env(), args.repeat)
-    inner = subprocess.run(base_cmd, env=cli_env(), capture_output=True, text=True, check=True)
+    inner = min(
+        float(subprocess.run(base_cmd, env=cli_env(), capture_output=True, text=True,
+                             check=True).stdout.split()[5])
+        for _ in range(args.repeat)
+    )  # fmt: skip
     print(ratio_row("user's script as a process (imports included)", *user, user))
-    print(f"    (its read + loop inside the process: {inner.stdout.split()[5]} s)")
+    print(f"    (its read + loop inside the process, best of {args.repeat}: {inner:.3f} s; "
+          "'in process' below: that over our whole process)")  # fmt: skip
     env = cli_env(SIXDOF_ID_JIT=args.jit)
     solve = ["solve", CONFIG, path, "--times", "all"]
     cases = [
@@ -69,9 +76,14 @@ def main(argv=None) -> int:
          ["--format", "csv", "-o", out / "r.csv", "--series", out / "s.csv"]),
     ]  # fmt: skip
     try:
+        walls = {}
         for label, extra in cases:
             ours = process_time_of(cli_command(*solve, *extra), env, args.repeat)
-            print(ratio_row(f"ours: solve {label}", *ours, user))
+            walls[label] = ours[0]
+            print(ratio_row(f"ours: solve {label}", *ours, user)
+                  + f" | in process {inner / ours[0]:5.2f}")  # fmt: skip
+        csv, json = walls[cases[0][0]], walls[cases[1][0]]
+        print(f"  json job / csv job: {json / csv:.2f} (wall)")
         writers(path, out, args.repeat)
     finally:  # the outputs of 10⁵ samples take about a GB
         shutil.rmtree(out, ignore_errors=True)
