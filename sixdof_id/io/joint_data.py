@@ -13,16 +13,17 @@ joint order of the robot's :class:`~sixdof_id.models.joint_tree.JointTree`):
   into hinge angles, rates and actuator torques by :func:`joint_data_from_samples`.
 
 Derivatives (:func:`prepare`): positions and logged velocities are low-passed with a
-zero-phase Butterworth filter (``scipy.signal.sosfiltfilt``, order 4) whose cut-off is
-chosen from the data (:func:`choose_cutoff`) unless given, then differentiated by central
-differences (``numpy.gradient``).  Logged velocities are used when they agree with the
-derivative of the positions (RMS difference below 25 % of their RMS); logged accelerations
-only when they agree with the derivative of the velocities within 5 % — the check is
-stated in the notes either way.  Torques are not filtered.  Irregular time stamps are
-tested against a uniform clock (:func:`time_base`: the logged velocities decide) and,
-when true, the filter and the differences run on a uniform grid resampled from them
-(:func:`prepare`); the filter's edge transient is absorbed by a cubic extension of the
-record (:func:`lowpass_padded`), so every sample is kept.  Each step is stated in the notes.
+zero-phase Butterworth filter (order 4; ``kernels.filters.sosfiltfilt``, scipy.signal's
+without its import) whose cut-off is chosen from the data (:func:`choose_cutoff`) unless
+given, then differentiated by central differences (``numpy.gradient``).  Logged velocities
+are used when they agree with the derivative of the positions (RMS difference below 25 % of
+their RMS); logged accelerations only when they agree with the derivative of the velocities
+within 5 % — the check is stated in the notes either way.  Torques are not
+filtered.  Irregular time stamps are tested against a uniform clock (:func:`time_base`: the
+logged velocities decide) and, when true, the filter and the differences run on a uniform
+grid resampled from them (:func:`prepare`); the filter's edge transient is absorbed by a
+cubic extension of the record (:func:`lowpass_padded`), so every sample is kept.  Each step
+is stated in the notes.
 
 Every problem raises :class:`~sixdof_id.io.DataError` with one sentence naming the file
 and the column or key.
@@ -665,11 +666,11 @@ def choose_cutoff(x: np.ndarray, fs: float) -> float:
     max(NOISE_MARGIN·N, DYNAMIC_RANGE·peak).  The cut-off is the largest such frequency
     over the columns, at least 4 frequency bins and at most 0.45·fs.
     """
-    from scipy import signal
+    from sixdof_id.kernels.filters import detrend_linear, welch_density
 
     n = x.shape[0]
     nper = int(min(n, max(64, 2 ** round(math.log2(max(2.0 * fs, 64.0))))))
-    f, P = signal.welch(signal.detrend(x, axis=0), fs=fs, axis=0, nperseg=nper)
+    f, P = welch_density(detrend_linear(x), fs, nper)
     top = f >= 0.75 * f[-1]
     floor = np.median(P[top], axis=0)
     thresh = np.maximum(NOISE_MARGIN * floor, DYNAMIC_RANGE * P.max(axis=0))
@@ -704,8 +705,7 @@ def prepare(data: JointData, cutoff: float | None = None, *, filter_=True) -> Jo
     all its samples, as a user's own script scores it, and the cross-validation of the
     cut-off sees the ends of the records.  Every step is stated in the notes.
     """
-    from scipy import signal
-    from scipy.interpolate import CubicSpline
+    from sixdof_id.kernels.filters import butter_lowpass
 
     notes = list(data.notes)
     deriv = dict(data.derivatives)
@@ -720,6 +720,8 @@ def prepare(data: JointData, cutoff: float | None = None, *, filter_=True) -> Jo
     logged = {"q": data.q, "qd": data.qd, "qdd": data.qdd}
     back = None  # grid → stamps
     if filter_ and not regular:
+        from scipy.interpolate import CubicSpline  # only here: 0.4 s to import
+
         span = float(t[-1] - t[0])
         n_grid = int(math.ceil(span / float(np.median(np.diff(t))))) + 1
         grid = t[0] + span * np.arange(n_grid) / (n_grid - 1)
@@ -746,7 +748,7 @@ def prepare(data: JointData, cutoff: float | None = None, *, filter_=True) -> Jo
                 f"{data.source}: low-pass cut-off {fc:g} Hz is outside (0, {0.5 * fs:g}) Hz, "
                 "the band of this recording"
             )
-        sos = signal.butter(FILTER_ORDER, fc, fs=fs, output="sos")
+        sos = butter_lowpass(FILTER_ORDER, fc, fs)
         padlen = int(math.ceil(EDGE_PAD_PERIODS * fs / fc))
 
         def lp(x):
@@ -796,13 +798,13 @@ def lowpass_padded(sos, x: np.ndarray, padlen: int, window: int) -> np.ndarray:
     8 % with the cubic over one period of the cut-off extended by two; a quadratic, a
     longer window or a shorter extension did worse (``tests/test_joint_data.py``).
     """
-    from scipy import signal
+    from sixdof_id.kernels.filters import sosfiltfilt
 
     x = np.asarray(x, dtype=float)
     n = len(x)
     m = int(min(max(window, 4), n))
     if n < 4:
-        return signal.sosfiltfilt(sos, x, axis=0, padlen=n - 1)
+        return sosfiltfilt(sos, x, padlen=n - 1)
     k = np.arange(1, padlen + 1, dtype=float)
     u = np.arange(m, dtype=float)
     head = np.polyfit(u, x[:m], 3)  # (4, k) in the sample index from the first sample
@@ -810,7 +812,7 @@ def lowpass_padded(sos, x: np.ndarray, padlen: int, window: int) -> np.ndarray:
     V = np.vander(-k, 4)  # (padlen, 4): indices before the first (after the last) sample
     pre = (V @ head.reshape(4, -1)).reshape((padlen,) + x.shape[1:])[::-1]
     post = (V @ tail.reshape(4, -1)).reshape((padlen,) + x.shape[1:])
-    y = signal.sosfiltfilt(sos, np.concatenate([pre, x, post]), axis=0, padtype=None)
+    y = sosfiltfilt(sos, np.concatenate([pre, x, post]), padtype=None)
     return y[padlen : padlen + n]
 
 

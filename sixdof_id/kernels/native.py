@@ -37,7 +37,7 @@ from sixdof_id.kernels.numpy import geometry, regressor_arrays
 
 __all__ = [
     "data_rows", "dot_form", "geometry", "json_records", "normal_statistics", "regressors",
-    "n_threads",
+    "n_threads", "sosfilt",
 ]  # fmt: skip
 
 #: environment variable: the threads of the native sample loops (default: the CPUs this
@@ -78,6 +78,7 @@ _json_records = _declare(
     ctypes.c_char_p, _P, _P, _I64, _P, _I64,
 )  # fmt: skip
 _json_records.restype = ctypes.c_int64
+_sosfilt = _declare("sx_sosfilt", _I64, _I64, _I64, _P, _P, _P, _P)
 
 
 def n_threads(n: int) -> int:
@@ -232,3 +233,22 @@ def json_records(times: bytes, values: bytes, n: int, k: int, lit: bytes, off, s
     if w < 0:
         raise ValueError(f"expected JSON arrays of {n} and {n * k} numbers")
     return int(w)
+
+
+# ---------------------------------------------------------------------------------------
+# IIR filtering (kernels.filters)
+# ---------------------------------------------------------------------------------------
+def sosfilt(sos, x, zi):
+    """y = the sections ``sos`` (nsec, 6; a0 = 1) run along axis 0 of x (n, m) from the
+    states zi (m, nsec, 2), which are updated in place (scipy.signal.sosfilt's direct form
+    II transposed, same operations); returns y (n, m)."""
+    sos = _c(sos)
+    x = _c(x)
+    if not (zi.dtype == np.float64 and zi.flags.c_contiguous and zi.flags.writeable):
+        raise ValueError("zi must be a writeable C-contiguous float64 array")
+    n, m = x.shape
+    if zi.shape != (m, len(sos), 2):
+        raise ValueError(f"zi must have shape {(m, len(sos), 2)}, got {zi.shape}")
+    y = np.empty_like(x)
+    _sosfilt(n, m, len(sos), sos.ctypes.data, x.ctypes.data, zi.ctypes.data, y.ctypes.data)
+    return y

@@ -442,7 +442,7 @@ class _BackgroundWriter:
 def _native_json():
     """The native JSON record writer (``kernels.native.json_records``) where the native
     kernels and orjson are both there, else None (the numpy writer of the same bytes)."""
-    from sixdof_id.wrench.structured import native_module
+    from sixdof_id.kernels.choice import native_module
 
     native = native_module()
     if native is None:

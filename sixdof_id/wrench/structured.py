@@ -94,11 +94,12 @@ import numpy as np
 
 from sixdof_id.equations.constraints import FORMS, ROWS_PER_HINGE, constraint_jacobian, rank_report
 from sixdof_id.kernels import numpy as kernels_numpy
+from sixdof_id.kernels.choice import MODES, NATIVE_ENV, native_module
 from sixdof_id.kernels.numpy import CHUNK, block, blocks, component_major, component_major_empty
 from sixdof_id.kernels.ops import cross3, matvec, vadd, vscale
 from sixdof_id.models.state import BodyState
 
-__all__ = ["CHUNK", "component_major", "component_major_empty"]
+__all__ = ["CHUNK", "NATIVE_ENV", "component_major", "component_major_empty", "native_module"]
 
 #: relative singular value of a hinge's [w1 w2] below which its rotation rows are dependent
 #: (``constraints.rank_report`` uses the same tolerance on the whole of Φ_q)
@@ -122,8 +123,7 @@ JIT_WARM_MIN_SAMPLES = 400_000
 #: environment variable that overrides the rule: ``0`` never, ``1`` always (when numba is
 #: importable), ``auto`` (or unset) from :data:`JIT_MIN_SAMPLES` samples on
 JIT_ENV = "SIXDOF_ID_JIT"
-_JIT_MODES = {"0": False, "off": False, "false": False, "no": False,
-              "1": True, "on": True, "true": True, "yes": True, "auto": None, "": None}  # fmt: skip
+_JIT_MODES = MODES
 _jit_error: ImportError | None = None
 
 
@@ -175,37 +175,6 @@ def jit_module(n: int, jit: bool | None = None):
             _jit_error = exc
     if jit:
         raise ImportError(f"the compiled kernels need numba ({_jit_error})") from _jit_error
-    return None
-
-
-#: environment variable: ``0`` turns the native backend off (the numpy backend runs
-#: instead), ``1`` requires it (ImportError where it was not built), ``auto``/unset uses it
-#: where it was built
-NATIVE_ENV = "SIXDOF_ID_NATIVE"
-_native_error: ImportError | None = None
-
-
-def native_module():
-    """:mod:`sixdof_id.kernels.native` (the C kernels built at install), or None where it was
-    not built or :data:`NATIVE_ENV` is ``0``; ImportError where it is ``1`` and missing."""
-    global _native_error
-    raw = os.environ.get(NATIVE_ENV, "auto")
-    mode = _JIT_MODES.get(raw.strip().lower(), "invalid")
-    if mode == "invalid":
-        from sixdof_id.errors import ConfigError  # the CLI reports it in one sentence
-
-        raise ConfigError(f"environment variable {NATIVE_ENV}={raw!r}: expected 0, 1 or auto")
-    if mode is False:
-        return None
-    if _native_error is None:
-        try:
-            from sixdof_id.kernels import native as module
-
-            return module
-        except ImportError as exc:  # not built (no C compiler at install): numpy
-            _native_error = exc
-    if mode:
-        raise ImportError(f"the native kernels were not built ({_native_error})")
     return None
 
 

@@ -52,4 +52,9 @@ int64_t sx_json_records(const char *tt, int64_t tt_len, const char *vt, int64_t 
                         int64_t n, int64_t k, const char *lit, const int64_t *off,
                         const int64_t *slot, int64_t nslot, char *out, int64_t cap);
 
+/* the second-order sections sos (nsec, 6; a0 = 1) run along the n samples of x (n, m),
+ * each column from its state zi (m, nsec, 2), updated in place; y (n, m) may be x */
+int sx_sosfilt(int64_t n, int64_t m, int64_t nsec, const double *sos, const double *x,
+               double *zi, double *y);
+
 #endif
