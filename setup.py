@@ -26,6 +26,7 @@ setup(
                 "sixdof_id/kernels/csrc/dot_form.c",
                 "sixdof_id/kernels/csrc/json_records.c",
                 "sixdof_id/kernels/csrc/sosfilt.c",
+                "sixdof_id/kernels/csrc/joint_tree.c",
             ],
             depends=["sixdof_id/kernels/csrc/body.h", "sixdof_id/kernels/csrc/native.h"],
             extra_compile_args=_ARGS,

@@ -152,3 +152,27 @@ def test_json_records_puts_the_numbers_in_their_slots():
     with pytest.raises(ValueError, match="expected JSON arrays"):
         native.json_records(b"[0.5]", b"[1,2,3,4,5,6]", 2, 3, lit, off, slot, out)
     assert native.json_records(b"[]", b"[]", 0, 3, lit, off, slot, out) == 0
+
+
+def test_torque_regressor_equals_the_numpy_form(monkeypatch):
+    """The native joint-torque regressor (the default) against the numpy form
+    (SIXDOF_ID_NATIVE=0) on a random tree with branches and prismatic joints, over a length
+    that spans several threads and numpy blocks: equal to rounding; ``out`` written in
+    place, every entry outside the subtree pairs 0."""
+    from test_joint_space import _random_states, random_tree
+
+    from sixdof_id.models import joint_tree as js
+
+    tree = random_tree(5)
+    q, qd, qdd = _random_states(np.random.default_rng(9), 2 * native.MIN_PER_THREAD + 77, 6)
+    monkeypatch.setenv(structured.NATIVE_ENV, "0")
+    want = js.torque_regressor(tree, q, qd, qdd)
+    monkeypatch.setenv(structured.NATIVE_ENV, "1")
+    out = np.full_like(want, np.nan)
+    got = js.torque_regressor(tree, q, qd, qdd, out=out)
+    assert got is out
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * np.abs(want).max())
+    K, I = np.nonzero(tree.subtree)
+    outside = np.ones((6, 6), bool)
+    outside[K, I] = False
+    assert not got.reshape(len(q), 6, 6, 10)[:, outside].any()

@@ -37,7 +37,7 @@ from sixdof_id.kernels.numpy import geometry, regressor_arrays
 
 __all__ = [
     "data_rows", "dot_form", "geometry", "json_records", "normal_statistics", "regressors",
-    "n_threads", "sosfilt",
+    "n_threads", "sosfilt", "torque_regressor",
 ]  # fmt: skip
 
 #: environment variable: the threads of the native sample loops (default: the CPUs this
@@ -79,6 +79,7 @@ _json_records = _declare(
 )  # fmt: skip
 _json_records.restype = ctypes.c_int64
 _sosfilt = _declare("sx_sosfilt", _I64, _I64, _I64, _P, _P, _P, _P)
+_torque_regressor = _declare("sx_torque_regressor", _I64, _I64, _I64, *[_P] * 9, _I64, *[_P] * 6)
 
 
 def n_threads(n: int) -> int:
@@ -252,3 +253,28 @@ def sosfilt(sos, x, zi):
     y = np.empty_like(x)
     _sosfilt(n, m, len(sos), sos.ctypes.data, x.ctypes.data, zi.ctypes.data, y.ctypes.data)
     return y
+
+
+# ---------------------------------------------------------------------------------------
+# the joint-torque regressor (models.joint_tree.torque_regressor)
+# ---------------------------------------------------------------------------------------
+def torque_regressor(tree_arrays: tuple, q, qd, qdd, out) -> None:
+    """The joint-torque regressor of every sample into ``out`` (n, nl, 10·nl), C-contiguous
+    float64 (``models.joint_tree.torque_regressor``, the same operations sample by sample).
+
+    tree_arrays : (parent, revolute (nl,) int64; axis (nl, 3); C0, C1, C2 (nl, 3, 3); t,
+    C0·a (nl, 3); −g (3,); the pairs K, I (P,) int64), from ``joint_tree._native_arrays``.
+    q, qd, qdd : (n, nl)."""
+    if not (out.dtype == np.float64 and out.flags.c_contiguous and out.flags.writeable):
+        raise ValueError("out must be a writeable C-contiguous float64 array")
+    parent, revolute, axis, C0, C1, C2, t, ca, minus_g, K, I = tree_arrays
+    nl = len(parent)
+    data = _inputs(q, qd, qdd)
+    n = data[0].shape[0]
+    if out.shape != (n, nl, 10 * nl):
+        raise ValueError(f"out must have shape {(n, nl, 10 * nl)}, got {out.shape}")
+    ints = tuple(_c(a, np.int64) for a in (parent, revolute))
+    floats = tuple(_c(a) for a in (axis, C0, C1, C2, t, ca, minus_g))
+    pairs = (_c(K, np.int64), _c(I, np.int64))
+    head = (nl, *map(_ptr, ints + floats), len(pairs[0]), *map(_ptr, pairs + data))
+    run(_torque_regressor, n, head, (out.ctypes.data,))

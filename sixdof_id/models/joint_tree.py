@@ -309,12 +309,42 @@ def torque_regressor(tree: JointTree, q, qd, qdd, out: np.ndarray | None = None)
     ns, nl = q.shape
     if out is not None and out.shape != (ns, nl, nl * 10):
         raise ValueError(f"Expected `out` of shape {(ns, nl, nl * 10)}, got {out.shape}")
+    from sixdof_id.kernels.choice import native_module
+
+    native = native_module()
+    if native is not None and (out is None or out.flags.c_contiguous):
+        if out is None:
+            out = np.empty((ns, nl, nl * 10))
+        native.torque_regressor(_native_arrays(tree), q, qd, qdd, out)
+        return out
     if out is None:
         out = np.zeros((ns, nl, nl * 10))
     for a in range(0, ns, REGRESSOR_BLOCK):
         b = min(a + REGRESSOR_BLOCK, ns)
         _regressor_block(tree, _kinematics_cm(tree, q[a:b], qd[a:b], qdd[a:b]), out[a:b])
     return out
+
+
+def _native_arrays(tree: JointTree) -> tuple:
+    """The tree as the flat arrays of ``kernels.native.torque_regressor``: parent,
+    revolute, axis, C0, C1 = C0·ã, C2 = C0·ã², translation, C0·a, −g and the (joint,
+    subtree link) pairs (the constants of :func:`_kinematics_cm`, computed as there)."""
+    nl = tree.n_joints
+    C0 = np.asarray(tree.rotation, dtype=float).reshape(nl, 3, 3)
+    axis = np.asarray(tree.axis, dtype=float).reshape(nl, 3)
+    C1 = np.empty_like(C0)
+    C2 = np.empty_like(C0)
+    for j, a in enumerate(axis):
+        Kx = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        C1[j], C2[j] = C0[j] @ Kx, C0[j] @ (Kx @ Kx)
+    ca = np.array([C0[j] @ axis[j] for j in range(nl)]).reshape(nl, 3)
+    K, I = np.nonzero(tree.subtree)
+    return (
+        np.asarray(tree.parent, dtype=np.int64),
+        np.asarray([t == REVOLUTE for t in tree.joint_types], dtype=np.int64),
+        axis, C0, C1, C2, np.asarray(tree.translation, dtype=float).reshape(nl, 3), ca,
+        -np.asarray(tree.gravity, dtype=float), K, I,
+    )  # fmt: skip
 
 
 #: samples per block of :func:`torque_regressor`: its per-pair temporaries (about 30 floats

@@ -57,4 +57,12 @@ int64_t sx_json_records(const char *tt, int64_t tt_len, const char *vt, int64_t 
 int sx_sosfilt(int64_t n, int64_t m, int64_t nsec, const double *sos, const double *x,
                double *zi, double *y);
 
+/* the joint-torque regressor of samples i0:i1 (joint_tree.c; its comment gives the arrays) */
+int sx_torque_regressor(int64_t i0, int64_t i1, int64_t nl, const int64_t *parent,
+                        const int64_t *revolute, const double *axis, const double *C0,
+                        const double *C1, const double *C2, const double *trans,
+                        const double *ca, const double *minus_g, int64_t npairs,
+                        const int64_t *K, const int64_t *I, const double *q,
+                        const double *qd, const double *qdd, double *out);
+
 #endif
