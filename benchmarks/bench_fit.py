@@ -9,8 +9,9 @@ each joint's torque range), positions with 1e-5 rad noise, velocities with 1e-3 
 noise.  One CSV with ``time``, ``<joint>.q``, ``<joint>.qd``, ``<joint>.tau``.
 
 Side by side, each as a fresh process (``sixdof-id fit URDF CSV --format json`` with
-default options, and the plain script): wall time, CPU time (user + system) and peak RSS
-(``wait4``), and the ratios script/tool (above 1: the tool is faster or smaller).  The
+default options, and the plain script), ``--repeat`` times alternating: wall time, CPU time
+(user + system) and peak RSS (``wait4``) best of the runs, and the ratios script/tool
+(above 1: the tool is faster or smaller), best against best and run by run.  The
 plain script reads the CSV with pandas, low-passes q̇ (zero-phase Butterworth, 10 Hz),
 differentiates it for q̈, loops ``pinocchio.computeJointTorqueRegressor`` over every
 sample, appends fv·q̇, fc·tanh(q̇/0.01) and τ0 per joint, and solves one
@@ -154,6 +155,9 @@ def main(argv=None) -> int:
     ap.add_argument("--samples", type=int, default=31_500)
     ap.add_argument("--rate", type=float, default=5000.0)
     ap.add_argument("--keep", help="folder for the URDF, the CSV and the scripts (kept)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs of each, alternating (the best of each and the median of "
+                         "the run-by-run ratios are printed)")  # fmt: skip
     args = ap.parse_args(argv)
     try:
         import pinocchio  # noqa: F401
@@ -176,13 +180,20 @@ def main(argv=None) -> int:
         env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
         cli = "import sys; from sixdof_id.cli import main; sys.argv[0] = 'sixdof-id'; main()"
         tool = [sys.executable, "-c", cli, "fit", str(urdf), str(csv), "--format", "json"]
-        t_tool, m_tool, rc_tool, out_tool, c_tool = run_measured(tool, env)
-        t_plain, m_plain, rc_plain, out_plain, c_plain = run_measured(
-            [sys.executable, str(plain), str(urdf), str(csv)], env
-        )
-        if rc_tool != 0 or rc_plain != 0:
-            print(out_tool[-2000:], out_plain[-2000:], sep="\n")
-            return 1
+        runs = {"tool": [], "plain": []}
+        for _ in range(max(1, args.repeat)):  # alternating, so both see the same load
+            for key, cmd in (
+                ("tool", tool),
+                ("plain", [sys.executable, str(plain), str(urdf), str(csv)]),
+            ):
+                t, m, rc, out, c = run_measured(cmd, env)
+                if rc != 0:
+                    print(out[-2000:])
+                    return 1
+                runs[key].append((t, m, c))  # fmt: skip
+    ratios = sorted(p[0] / t[0] for p, t in zip(runs["plain"], runs["tool"], strict=True))
+    t_tool, m_tool, c_tool = (min(x[k] for x in runs["tool"]) for k in range(3))
+    t_plain, m_plain, c_plain = (min(x[k] for x in runs["plain"]) for k in range(3))
     print(
         f"fit, {args.samples} samples, 6 joints, {args.rate:g} Hz (each as a process, "
         f"default options, {os.cpu_count()} cores)"
@@ -190,9 +201,11 @@ def main(argv=None) -> int:
     print(f"  sixdof-id fit : {t_tool:7.2f} s  CPU {c_tool:7.2f} s  peak RSS {m_tool:7.0f} MiB")
     print(f"  plain script  : {t_plain:7.2f} s  CPU {c_plain:7.2f} s  peak RSS {m_plain:7.0f} MiB")
     print(
-        f"  ratio script/tool: time {t_plain / t_tool:.2f}, CPU {c_plain / c_tool:.2f}, "
-        f"memory {m_plain / m_tool:.2f}"
+        f"  ratio script/tool (best against best of {len(ratios)}): time "
+        f"{t_plain / t_tool:.2f}, CPU {c_plain / c_tool:.2f}, memory {m_plain / m_tool:.2f}"
     )
+    print(f"  run-by-run time ratios: {' '.join(f'{r:.2f}' for r in ratios)} "
+          f"(median {ratios[len(ratios) // 2]:.2f})")  # fmt: skip
     return 0
 
 
