@@ -1,6 +1,6 @@
 """``sixdof-id fit`` against the plain script a user would write, both as processes (issue 17).
 
-    python benchmarks/bench_fit.py [--samples 31500] [--rate 5000] [--keep DIR]
+    python benchmarks/bench_fit.py [--samples 31500] [--rate 5000] [--repeat 3] [--keep DIR]
 
 The data: a UR-like 6-joint arm (URDF written here), a multisine trajectory sampled at
 ``--rate`` Hz, the torques from Pinocchio's ``rnea`` (the generator, independent of
