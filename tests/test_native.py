@@ -176,3 +176,27 @@ def test_torque_regressor_equals_the_numpy_form(monkeypatch):
     outside = np.ones((6, 6), bool)
     outside[K, I] = False
     assert not got.reshape(len(q), 6, 6, 10)[:, outside].any()
+
+
+def test_the_c_sources_compile_without_a_warning(tmp_path):
+    """Every C file of the native kernels compiles with -Wall -Wextra -Werror as C99 (an
+    implicit declaration, e.g. a missing <math.h>, would otherwise pass silently)."""
+    import shutil
+    import subprocess
+    import sysconfig
+    from pathlib import Path
+
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    src = Path(native.__file__).parent / "csrc"
+    files = sorted(src.glob("*.c"))
+    assert {f.name for f in files} >= {"dot_form.c", "regressors.c", "joint_tree.c"}
+    for f in files:
+        res = subprocess.run(
+            [cc, "-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-Wall", "-Wextra",
+             "-Werror", "-I", sysconfig.get_paths()["include"], "-c", str(f),
+             "-o", str(tmp_path / (f.stem + ".o"))],
+            capture_output=True, text=True,
+        )  # fmt: skip
+        assert res.returncode == 0, f"{f.name}: {res.stderr[-2000:]}"

@@ -8,6 +8,7 @@
  * link I of its subtree.  q, qd, qdd (n, nl) sample-major; out (n, nl, 10 nl), its
  * entries outside the pairs set to 0.
  */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
