@@ -61,7 +61,12 @@ from sixdof_id.kernels import body as body_kernels
 from sixdof_id.kernels import cache as kernel_cache
 from sixdof_id.kernels import dot_form as dot_kernel
 from sixdof_id.kernels import ops
-from sixdof_id.kernels.numpy import geometry, regressor_arrays, work_arrays
+from sixdof_id.kernels.numpy import (
+    geometry,
+    regressor_arrays,
+    sample_major_outputs,
+    work_arrays,
+)
 
 __all__ = [
     "data_rows", "dot_form", "geometry", "normal_statistics", "regressors", "run", "n_threads",
@@ -239,19 +244,15 @@ def dot_form(
     parent, hv, hs, m, J, g, kid_ptr, kid = geo
     n, nb = L.shape[:2]
     nh = parent.shape[0]
-    lam = np.empty((n, 6 * nh))
-    mom = np.empty((n, nh, 3))
-    res, smin, close, dres, drel = (np.empty(n) for _ in range(5))
-    rank_def = np.empty(n, dtype=np.int64)
-    qdd = np.empty((n if want_qddot else 0, 7 * nb))
+    outs = sample_major_outputs(n, nb, nh, want_qddot)  # qdd (0, 7·nb) when not wanted
     args = (
         parent, hv, hs, m, J, g,
         _c(L), _c(omega), _c(omegadot), _c(acc), _c(moment),
         float(rank_rtol), float(gnorm), bool(want_qddot),
     )  # fmt: skip
-    outs = (lam, mom, res, smin, rank_def, close, dres, drel, qdd)
     run(_dot_samples, n, *args, per_thread=lambda: work_arrays(nb, nh), after=outs)
-    return dict(zip(dot_kernel.OUTPUTS, outs[:-1] + (qdd if want_qddot else None,), strict=True))
+    return dict(zip(dot_kernel.OUTPUTS, outs[:-1] + (outs[-1] if want_qddot else None,),
+                    strict=True))  # fmt: skip
 
 
 #: ``dot_form.dot_samples`` compiled from its own source

@@ -33,7 +33,7 @@ import numpy as np
 
 from sixdof_id.kernels import _native  # ImportError where the extension was not built
 from sixdof_id.kernels import dot_form as dot_kernel
-from sixdof_id.kernels.numpy import geometry, regressor_arrays
+from sixdof_id.kernels.numpy import geometry, regressor_arrays, sample_major_outputs
 
 __all__ = [
     "data_rows", "dot_form", "geometry", "json_records", "normal_statistics", "regressors",
@@ -147,15 +147,10 @@ def dot_form(
     parent, hv, hs, m, J, g, kid_ptr, kid = geo
     n, nb = L.shape[:2]
     nh = parent.shape[0]
-    lam = np.empty((n, 6 * nh))
-    mom = np.empty((n, nh, 3))
-    res, smin, close, dres, drel = (np.empty(n) for _ in range(5))
-    rank_def = np.empty(n, dtype=np.int64)
-    qdd = np.empty((n, 7 * nb)) if want_qddot else None
+    outs = sample_major_outputs(n, nb, nh, want_qddot, qdd_rows=None)
     data = _inputs(L, omega, omegadot, acc, moment)
     keep = (_c(parent, np.int64), _c(hv), _c(hs), _c(m), _c(J), _c(g), *data)
     head = (nb, nh, *map(_ptr, keep), float(rank_rtol), float(gnorm), int(bool(want_qddot)))
-    outs = (lam, mom, res, smin, rank_def, close, dres, drel, qdd)
     run(_dot_samples, n, head, tuple(map(_ptr, outs)))
     return dict(zip(dot_kernel.OUTPUTS, outs, strict=True))
 

@@ -147,6 +147,22 @@ def rates(L, omega_b, omegadot_b, chunk=None):
 # ---------------------------------------------------------------------------------------
 # the per-body regressors (SPEC §6)
 # ---------------------------------------------------------------------------------------
+def sample_major_outputs(n: int, nb: int, nh: int, want_qddot: bool, qdd_rows: int = 0):
+    """The empty outputs of ``dot_form.dot_samples`` over n samples, sample-major (the
+    compiled and native backends): lam (n, 6·nh), mom (n, nh, 3), res, smin (n,),
+    rank_def (n,) int64, close, dres, drel (n,) and qdd (n, 7·nb) — where not
+    ``want_qddot``, (qdd_rows, 7·nb), or None for qdd_rows None."""
+    lam = np.empty((n, 6 * nh))
+    mom = np.empty((n, nh, 3))
+    res, smin, close, dres, drel = (np.empty(n) for _ in range(5))
+    rank_def = np.empty(n, dtype=np.int64)
+    if want_qddot:
+        qdd = np.empty((n, 7 * nb))
+    else:
+        qdd = None if qdd_rows is None else np.empty((qdd_rows, 7 * nb))
+    return lam, mom, res, smin, rank_def, close, dres, drel, qdd
+
+
 def regressor_arrays(nb: int, n: int):
     """Empty (x, y, W, t) with memory (nb, 3, n), (nb, 3, n), (nb, 3, 3, n), (nb, 3, n)."""
     return np.empty((nb, 3, n)), np.empty((nb, 3, n)), np.empty((nb, 3, 3, n)), np.empty((nb, 3, n))
