@@ -200,3 +200,20 @@ def test_the_c_sources_compile_without_a_warning(tmp_path):
             capture_output=True, text=True,
         )  # fmt: skip
         assert res.returncode == 0, f"{f.name}: {res.stderr[-2000:]}"
+
+
+def test_inconsistent_arrays_are_refused_not_read_past(paper_robot):
+    """The C kernels index their arrays by n and the body count: arrays that disagree are a
+    ValueError before any C runs (never a read past an array)."""
+    L, W, D, A, F, M = random_inputs(paper_robot, 50, seed=6)
+    geo = knp.geometry(paper_robot, paper_robot.masses(), paper_robot.inertias())
+    kw = {"rank_rtol": 1e-10, "gnorm": 9.80665}
+    with pytest.raises(ValueError, match="expected arrays of shape"):
+        native.dot_form(geo, L, W[:40], D, A, M, **kw)
+    with pytest.raises(ValueError, match="Λ of shape"):
+        native.regressors(geo, L[..., :3], W, D, A, F, M)
+    with pytest.raises(ValueError, match="do not describe a tree of 5 bodies"):
+        native.data_rows(geo, L[:, :5], W[:, :5], D[:, :5], A[:, :5])
+    bad = (geo[0][::-1].copy(), *geo[1:])  # parents after their children
+    with pytest.raises(ValueError, match="tree order"):
+        native.normal_statistics(bad, L, W, D, A, F, M)

@@ -132,8 +132,40 @@ def run(kernel, n: int, head: tuple, tail: tuple, min_per_thread: int = MIN_PER_
         raise MemoryError("the native kernels could not allocate their work arrays")
 
 
-def _inputs(*arrays):
-    return tuple(_c(a) for a in arrays)
+def _inputs(L, *vectors):
+    """Λ (n, nb, 4) and the world vectors (n, nb, 3) as C-contiguous float64, their shapes
+    checked: the C kernels index them by n and nb, so a mismatch would read past an array
+    (ValueError instead)."""
+    L = _c(L)
+    if L.ndim != 3 or L.shape[2] != 4:
+        raise ValueError(f"expected Λ of shape (n, n_bodies, 4), got {L.shape}")
+    out = [L]
+    for v in vectors:
+        v = _c(v)
+        if v.shape != L.shape[:2] + (3,):
+            raise ValueError(f"expected arrays of shape {L.shape[:2] + (3,)}, got {v.shape}")
+        out.append(v)
+    return tuple(out)
+
+
+def _geometry(geo, nb: int) -> tuple:
+    """The robot arrays of ``kernels.numpy.geometry`` as the C kernels read them, their
+    shapes and the tree order checked (ValueError): one inner hinge per body (nh = nb),
+    parent[j] < j."""
+    parent, hv, hs, m, J, g, kid_ptr, kid = geo
+    parent = _c(parent, np.int64)
+    nh = len(parent)
+    arrays = (parent, _c(hv), _c(hs), _c(m), _c(J), _c(g), _c(kid_ptr, np.int64),
+              _c(kid, np.int64))  # fmt: skip
+    kid_ptr, kid = arrays[6], arrays[7]
+    shapes = ((nh,), (nh, 6, 3), (nh, 2), (nb,), (nb, 3), (3,), (nb + 1,), kid.shape)
+    if (nh != nb or any(a.shape != sh for a, sh in zip(arrays, shapes, strict=True))
+            or kid.ndim != 1 or kid_ptr[0] != 0 or (np.diff(kid_ptr) < 0).any()
+            or kid_ptr[-1] != len(kid) or ((kid < 0) | (kid >= nb)).any()):  # fmt: skip
+        raise ValueError(f"the robot arrays do not describe a tree of {nb} bodies")
+    if ((parent < -1) | (parent >= np.arange(nh))).any():
+        raise ValueError("the robot arrays are not in tree order (parent[j] < j)")
+    return arrays
 
 
 # ---------------------------------------------------------------------------------------
@@ -144,13 +176,12 @@ def dot_form(
 ):
     """Every output of ``wrench.structured.multipliers_and_closing`` (``dot`` form) at every
     sample: ``kernels.compiled.dot_form`` (same arguments and dict; ``chunk`` does not apply)."""
-    parent, hv, hs, m, J, g, kid_ptr, kid = geo
-    n, nb = L.shape[:2]
-    nh = parent.shape[0]
-    outs = sample_major_outputs(n, nb, nh, want_qddot, qdd_rows=None)
     data = _inputs(L, omega, omegadot, acc, moment)
-    keep = (_c(parent, np.int64), _c(hv), _c(hs), _c(m), _c(J), _c(g), *data)
-    head = (nb, nh, *map(_ptr, keep), float(rank_rtol), float(gnorm), int(bool(want_qddot)))
+    n, nb = data[0].shape[:2]
+    parent, hv, hs, m, J, g, kid_ptr, kid = _geometry(geo, nb)
+    outs = sample_major_outputs(n, nb, nb, want_qddot, qdd_rows=None)
+    keep = (parent, hv, hs, m, J, g, *data)
+    head = (nb, nb, *map(_ptr, keep), float(rank_rtol), float(gnorm), int(bool(want_qddot)))
     run(_dot_samples, n, head, tuple(map(_ptr, outs)))
     return dict(zip(dot_kernel.OUTPUTS, outs, strict=True))
 
@@ -158,13 +189,14 @@ def dot_form(
 def data_rows(geo, L, omega, omegadot, acc, *, paper=False, term_scale=False, chunk=None):
     """Φ_q·q̈ − ζ of every hinge row at every sample: the dict of ``kernels.numpy.data_rows``
     (same arguments; ``chunk`` does not apply)."""
-    parent, hv, hs, m, J, g, kid_ptr, kid = geo
-    n, nb = L.shape[:2]
-    nh = parent.shape[0]
+    data = _inputs(L, omega, omegadot, acc)
+    n, nb = data[0].shape[:2]
+    parent, hv, hs = _geometry(geo, nb)[:3]
+    nh = nb
     rows = np.empty((n, 6 * nh))
     scale = np.empty((n, 6 * nh)) if term_scale else None
     fro, zn, dres, drel = (np.empty(n) for _ in range(4))
-    keep = (_c(parent, np.int64), _c(hv), _c(hs), *_inputs(L, omega, omegadot, acc))
+    keep = (parent, hv, hs, *data)
     head = (nb, nh, *map(_ptr, keep), int(bool(paper)), int(bool(term_scale)))
     outs = (rows, scale, fro, zn, dres, drel)
     run(_data_rows_samples, n, head, tuple(map(_ptr, outs)))
@@ -177,11 +209,11 @@ def data_rows(geo, L, omega, omegadot, acc, *, paper=False, term_scale=False, ch
 def regressors(geo, L, omega, omegadot, acc, force, moment, chunk=None):
     """(x, y, W, t) of every body with memory (nb, 3, n), (nb, 3, n), (nb, 3, 3, n),
     (nb, 3, n): ``kernels.compiled.regressors`` (same arguments; ``chunk`` does not apply)."""
-    parent, hv, hs, m, J, g, kid_ptr, kid = geo
-    n, nb = L.shape[:2]
+    data = _inputs(L, omega, omegadot, acc, force, moment)
+    n, nb = data[0].shape[:2]
+    parent, hv, hs, m, J, g, kid_ptr, kid = _geometry(geo, nb)
     x, y, W, t = regressor_arrays(nb, n)
-    keep = (_c(hv), _c(g), _c(kid_ptr, np.int64), _c(kid, np.int64))
-    keep += _inputs(L, omega, omegadot, acc, force, moment)
+    keep = (hv, g, kid_ptr, kid, *data)
     run(_regressors_samples, n, (n, nb, *map(_ptr, keep)), tuple(map(_ptr, (x, y, W, t))))
     return x, y, W, t
 
@@ -190,12 +222,12 @@ def normal_statistics(geo, L, omega, omegadot, acc, force, moment):
     """Σ over samples of the per-body products of the regressors of :func:`regressors`:
     (nb, :data:`N_STATS`), as ``kernels.compiled.normal_statistics`` (summed per block of
     :data:`STATS_BLOCK` samples in C, and over the blocks, in order, here)."""
-    parent, hv, hs, m, J, g, kid_ptr, kid = geo
-    n, nb = L.shape[:2]
+    data = _inputs(L, omega, omegadot, acc, force, moment)
+    n, nb = data[0].shape[:2]
+    parent, hv, hs, m, J, g, kid_ptr, kid = _geometry(geo, nb)
     nblk = (n + STATS_BLOCK - 1) // STATS_BLOCK
     part = np.zeros((nblk, nb, N_STATS))
-    keep = (_c(hv), _c(g), _c(kid_ptr, np.int64), _c(kid, np.int64))
-    keep += _inputs(L, omega, omegadot, acc, force, moment)
+    keep = (hv, g, kid_ptr, kid, *data)
     head = (n, nb, STATS_BLOCK, *map(_ptr, keep))
     run(_stats_blocks, nblk, head, (part.ctypes.data,), max(1, MIN_PER_THREAD // STATS_BLOCK))
     out = np.zeros((nb, N_STATS))
@@ -264,12 +296,22 @@ def torque_regressor(tree_arrays: tuple, q, qd, qdd, out) -> None:
         raise ValueError("out must be a writeable C-contiguous float64 array")
     parent, revolute, axis, C0, C1, C2, t, ca, minus_g, K, I = tree_arrays
     nl = len(parent)
-    data = _inputs(q, qd, qdd)
+    data = tuple(_c(a) for a in (q, qd, qdd))
     n = data[0].shape[0]
+    if any(a.shape != (n, nl) for a in data):
+        raise ValueError(f"expected q, qd and qdd of shape (n, {nl})")
     if out.shape != (n, nl, 10 * nl):
         raise ValueError(f"out must have shape {(n, nl, 10 * nl)}, got {out.shape}")
     ints = tuple(_c(a, np.int64) for a in (parent, revolute))
     floats = tuple(_c(a) for a in (axis, C0, C1, C2, t, ca, minus_g))
     pairs = (_c(K, np.int64), _c(I, np.int64))
+    shapes = ((nl,),) * 2 + ((nl, 3), *((nl, 3, 3),) * 3, (nl, 3), (nl, 3), (3,))
+    if any(a.shape != sh for a, sh in zip(ints + floats, shapes, strict=True)) or (
+        (ints[0] < -1) | (ints[0] >= np.arange(nl))
+    ).any() or pairs[0].shape != pairs[1].shape or (
+        len(pairs[0]) and (min(pairs[0].min(), pairs[1].min()) < 0
+                           or max(pairs[0].max(), pairs[1].max()) >= nl)
+    ):  # fmt: skip
+        raise ValueError(f"the tree arrays do not describe a tree of {nl} joints")
     head = (nl, *map(_ptr, ints + floats), len(pairs[0]), *map(_ptr, pairs + data))
     run(_torque_regressor, n, head, (out.ctypes.data,))
