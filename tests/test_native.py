@@ -217,3 +217,49 @@ def test_inconsistent_arrays_are_refused_not_read_past(paper_robot):
     bad = (geo[0][::-1].copy(), *geo[1:])  # parents after their children
     with pytest.raises(ValueError, match="tree order"):
         native.normal_statistics(bad, L, W, D, A, F, M)
+
+
+def _hypothesis_json_records():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    text = st.text(st.characters(min_codepoint=32, max_codepoint=126), max_size=6)
+
+    @settings(max_examples=200, deadline=None)
+    @given(
+        n=st.integers(0, 5),
+        k=st.integers(1, 4),
+        data=st.data(),
+    )
+    def check(n, k, data):
+        """Any template and any numbers (NaN and ±inf → null): the records are the
+        literal segments and orjson's numbers in slot order, sample after sample."""
+        import orjson
+
+        slots = data.draw(st.lists(st.integers(-1, k - 1), max_size=5))
+        segs = data.draw(st.lists(text, min_size=len(slots) + 1, max_size=len(slots) + 1))
+        floats = st.floats(allow_nan=True, allow_infinity=True)
+        times = np.array(data.draw(st.lists(floats, min_size=n, max_size=n)), dtype=float)
+        values = np.array(data.draw(st.lists(floats, min_size=n * k, max_size=n * k)),
+                          dtype=float).reshape(n, k)  # fmt: skip
+        opt = orjson.OPT_SERIALIZE_NUMPY
+        tt, vt = orjson.dumps(times, option=opt), orjson.dumps(values.reshape(-1), option=opt)
+        tok_t = tt[1:-1].split(b",") if n else []
+        tok_v = vt[1:-1].split(b",") if n else []
+        want = b""
+        for i in range(n):
+            for s, seg in enumerate(segs):
+                want += seg.encode()
+                if s < len(slots):
+                    want += tok_t[i] if slots[s] < 0 else tok_v[i * k + slots[s]]
+        lit = "".join(segs).encode()
+        off = np.cumsum([0] + [len(x) for x in segs])
+        out = np.zeros(len(want) + 8, np.uint8)
+        w = native.json_records(tt, vt, n, k, lit, off, np.array(slots, dtype=np.int64), out)
+        assert bytes(out[:w]) == want
+
+    return check
+
+
+def test_json_records_property():
+    _hypothesis_json_records()()
