@@ -11,7 +11,7 @@ $(BIN)/python:
 
 # the native kernels (sixdof_id/kernels/csrc) are compiled by the install: a change to
 # them reinstalls
-NATIVE_SRC := setup.py $(wildcard sixdof_id/kernels/csrc/*)
+NATIVE_SRC := setup.py sixdof_id/kernels/source_hash.py $(wildcard sixdof_id/kernels/csrc/*)
 
 $(VENV)/.installed: $(BIN)/python pyproject.toml $(NATIVE_SRC)
 	$(BIN)/python -m pip install --quiet -e .

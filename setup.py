@@ -7,9 +7,15 @@ a·b + c two roundings, as numpy computes it, so the native and numpy backends a
 last bit where their operations agree (-O3 reorders no floating-point arithmetic).
 """
 
+import runpy
 import sys
+from pathlib import Path
 
 from setuptools import Extension, setup
+
+_CSRC = Path(__file__).resolve().parent / "sixdof_id" / "kernels" / "csrc"
+#: compiled into the library, checked by kernels/native.py against the sources beside it
+_HASH = runpy.run_path(str(_CSRC.parent / "source_hash.py"))["source_hash"](_CSRC)
 
 if sys.platform == "win32":
     _ARGS = ["/O2", "/fp:precise"]
@@ -28,7 +34,12 @@ setup(
                 "sixdof_id/kernels/csrc/sosfilt.c",
                 "sixdof_id/kernels/csrc/joint_tree.c",
             ],
-            depends=["sixdof_id/kernels/csrc/body.h", "sixdof_id/kernels/csrc/native.h"],
+            depends=[
+                "sixdof_id/kernels/csrc/body.h",
+                "sixdof_id/kernels/csrc/native.h",
+                "sixdof_id/kernels/source_hash.py",
+            ],
+            define_macros=[("SX_SOURCE_HASH", f'"{_HASH}"')],
             extra_compile_args=_ARGS,
             optional=True,
         )

@@ -263,3 +263,16 @@ def _hypothesis_json_records():
 
 def test_json_records_property():
     _hypothesis_json_records()()
+
+
+def test_a_library_built_from_other_sources_is_refused(monkeypatch):
+    """The library carries the hash of the C it was built from; beside other sources (C
+    edited or pulled since the build) importing it is an ImportError that says to rebuild,
+    so ``auto`` falls back to numpy rather than call a stale library."""
+    from sixdof_id.kernels import source_hash as sh
+
+    here = sh.source_hash(native.Path(native.__file__).parent / "csrc")
+    assert native._lib.sx_source_hash().decode() == here  # this build: these sources
+    monkeypatch.setattr(native, "source_hash", lambda folder: "0" * 64)
+    with pytest.raises(ImportError, match="built from other C sources.*rebuild"):
+        native._check_build()

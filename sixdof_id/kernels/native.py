@@ -28,12 +28,14 @@ from __future__ import annotations
 import ctypes
 import os
 import threading
+from pathlib import Path
 
 import numpy as np
 
 from sixdof_id.kernels import _native  # ImportError where the extension was not built
 from sixdof_id.kernels import dot_form as dot_kernel
 from sixdof_id.kernels.numpy import geometry, regressor_arrays, sample_major_outputs
+from sixdof_id.kernels.source_hash import source_hash
 
 __all__ = [
     "data_rows", "dot_form", "geometry", "json_records", "normal_statistics", "regressors",
@@ -52,6 +54,27 @@ STATS_BLOCK = 4096
 N_STATS = 22
 
 _lib = ctypes.CDLL(_native.__file__)
+
+
+def _check_build() -> None:
+    """ImportError where the library was built from other C sources than those beside
+    this file (a checkout whose C changed since its last build: rebuild it)."""
+    csrc = Path(__file__).parent / "csrc"
+    try:
+        fn = _lib.sx_source_hash
+    except AttributeError:
+        built = None
+    else:
+        fn.restype = ctypes.c_char_p
+        built = fn().decode()
+    if built is None or (csrc.is_dir() and built != source_hash(csrc)):
+        raise ImportError(
+            f"the native kernels ({_native.__file__}) were built from other C sources than "
+            f"{csrc}; rebuild them: pip install -e . (or make test)"
+        )
+
+
+_check_build()
 _I64 = ctypes.c_int64
 _I32 = ctypes.c_int32
 _F64 = ctypes.c_double

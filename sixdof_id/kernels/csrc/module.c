@@ -10,6 +10,17 @@ static struct PyModuleDef native_module = {
     -1, NULL, NULL, NULL, NULL, NULL,
 };
 
+#ifndef SX_SOURCE_HASH
+#define SX_SOURCE_HASH "unknown"
+#endif
+
+/* the sha256 of the C sources this library was built from (kernels/source_hash.py) */
+const char *sx_source_hash(void);
+const char *sx_source_hash(void)
+{
+    return SX_SOURCE_HASH;
+}
+
 PyMODINIT_FUNC PyInit__native(void)
 {
     return PyModule_Create(&native_module);
