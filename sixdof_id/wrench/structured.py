@@ -86,7 +86,6 @@ the public shapes (n, n_bodies, …), which ``einsum`` over samples reads about 
 
 from __future__ import annotations
 
-import os
 import sys
 from dataclasses import dataclass
 
@@ -94,7 +93,8 @@ import numpy as np
 
 from sixdof_id.equations.constraints import FORMS, ROWS_PER_HINGE, constraint_jacobian, rank_report
 from sixdof_id.kernels import numpy as kernels_numpy
-from sixdof_id.kernels.choice import MODES, NATIVE_ENV, native_module
+from sixdof_id.kernels.choice import NATIVE_ENV, native_module
+from sixdof_id.kernels.choice import mode as switch_mode
 from sixdof_id.kernels.numpy import CHUNK, block, blocks, component_major, component_major_empty
 from sixdof_id.kernels.ops import cross3, matvec, vadd, vscale
 from sixdof_id.models.state import BodyState
@@ -123,7 +123,6 @@ JIT_WARM_MIN_SAMPLES = 400_000
 #: environment variable that overrides the rule: ``0`` never, ``1`` always (when numba is
 #: importable), ``auto`` (or unset) from :data:`JIT_MIN_SAMPLES` samples on
 JIT_ENV = "SIXDOF_ID_JIT"
-_JIT_MODES = MODES
 _jit_error: ImportError | None = None
 
 
@@ -152,14 +151,7 @@ def jit_module(n: int, jit: bool | None = None):
     """
     global _jit_error
     if jit is None:
-        raw = os.environ.get(JIT_ENV, "auto")
-        mode = _JIT_MODES.get(raw.strip().lower(), "invalid")
-        if mode == "invalid":
-            from sixdof_id.models.robot import (
-                ConfigError,  # a ValueError the CLI reports in one sentence
-            )
-
-            raise ConfigError(f"environment variable {JIT_ENV}={raw!r}: expected 0, 1 or auto")
+        mode = switch_mode(JIT_ENV)  # ConfigError (one sentence) for another value
         if mode is False or (
             mode is None and (native_module() is not None or n < _auto_min_samples(n))
         ):
