@@ -1,23 +1,30 @@
 """The native backend of the kernels: C, compiled when the package is installed (issue 17).
 
 The per-sample kernels of :mod:`sixdof_id.kernels.body` and
-:mod:`sixdof_id.kernels.dot_form`, written in C with the same operations in the same order
-(``kernels/csrc``: ``body.h``, ``dot_form.c``, ``regressors.c``), built by ``setup.py`` as
-the extension ``sixdof_id.kernels._native`` with ``-ffp-contract=off``: the results agree
-with the numpy backend to rounding, and to the last bit where both form the same
+:mod:`sixdof_id.kernels.dot_form`, and three more loops over samples, written in C with the
+same operations in the same order as their numpy forms (``kernels/csrc``), built by
+``setup.py`` as the extension ``sixdof_id.kernels._native`` with ``-ffp-contract=off``: the
+results agree with numpy to rounding, and to the last bit where both form the same
 operations (tests/test_native.py).  There is nothing to compile at run time and no import
 beyond the standard library's ``ctypes``: a fresh process pays about a millisecond to load
 it, where numba (the ``[jit]`` extra, :mod:`sixdof_id.kernels.compiled`) pays about a
 CPU-second to import and load its cache, and minutes on its first compile.
 
-The extension is optional.  Where the install found no C compiler, importing this module
-raises ImportError and :func:`~sixdof_id.wrench.structured.select_backend` falls back to the
-numpy backend (same results, 3–5× slower on long records).  ``SIXDOF_ID_NATIVE=0`` turns
-the native backend off (the numpy backend then runs, e.g. to compare the two).
+* :func:`dot_form`, :func:`data_rows`, :func:`regressors`, :func:`normal_statistics`: those
+  of :mod:`sixdof_id.kernels.compiled` (same arguments, same arrays returned;
+  ``dot_form.c``, ``regressors.c``, ``body.h``);
+* :func:`torque_regressor`: ``models.joint_tree.torque_regressor`` (``joint_tree.c``);
+* :func:`sosfilt`: the second-order-section recursion of ``kernels.filters``
+  (``sosfilt.c``);
+* :func:`json_records`: the record assembly of ``wrench.solve``'s JSON writer
+  (``json_records.c``).
 
-The functions are those of :mod:`sixdof_id.kernels.compiled` (same arguments, same arrays
-returned): :func:`dot_form`, :func:`data_rows`, :func:`regressors` and
-:func:`normal_statistics`.  ctypes releases the GIL for every call, so :func:`run` splits a
+Every wrapper checks the shapes the C indexes by (ValueError, never a read past an
+array).  The extension is optional: where the install found no C compiler, importing this
+module raises ImportError and the callers (``kernels.choice.native_module``) fall back to
+numpy and scipy.  So does a library built from other C sources than those beside this file
+(a checkout edited since its build; ``kernels.source_hash``).  ``SIXDOF_ID_NATIVE=0`` turns
+the native kernels off.  ctypes releases the GIL for every call, so :func:`run` splits a
 long record into contiguous sample ranges on :func:`n_threads` threads; each writes its own
 rows, and the normal statistics are summed per fixed block of :data:`STATS_BLOCK` samples,
 so every result is bit-for-bit the same for any number of threads.
