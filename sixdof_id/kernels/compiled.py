@@ -48,7 +48,6 @@ the cache are silenced.
 
 from __future__ import annotations
 
-import os
 import threading
 import warnings
 
@@ -61,6 +60,7 @@ from sixdof_id.kernels import body as body_kernels
 from sixdof_id.kernels import cache as kernel_cache
 from sixdof_id.kernels import dot_form as dot_kernel
 from sixdof_id.kernels import ops
+from sixdof_id.kernels.choice import usable_threads
 from sixdof_id.kernels.numpy import (
     geometry,
     regressor_arrays,
@@ -102,25 +102,8 @@ def _njit(**kw):
 
 def n_threads(n: int) -> int:
     """Threads for a call on n samples: :data:`THREADS_ENV`, else the usable CPUs, and at
-    most one per :data:`MIN_PER_THREAD` samples."""
-    raw = os.environ.get(THREADS_ENV, "").strip()
-    if raw:
-        try:
-            t = int(raw)
-        except ValueError:
-            from sixdof_id.models.robot import (
-                ConfigError,  # a ValueError the CLI reports in one sentence
-            )
-
-            raise ConfigError(
-                f"environment variable {THREADS_ENV}={raw!r}: expected a positive integer"
-            ) from None
-    else:
-        try:
-            t = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):  # not Linux
-            t = os.cpu_count() or 1
-    return max(1, min(t, n // MIN_PER_THREAD))
+    most one per :data:`MIN_PER_THREAD` samples (``kernels.choice.usable_threads``)."""
+    return usable_threads(THREADS_ENV, n, MIN_PER_THREAD)
 
 
 def run(

@@ -33,7 +33,6 @@ so every result is bit-for-bit the same for any number of threads.
 from __future__ import annotations
 
 import ctypes
-import os
 import threading
 from pathlib import Path
 
@@ -41,6 +40,7 @@ import numpy as np
 
 from sixdof_id.kernels import _native  # ImportError where the extension was not built
 from sixdof_id.kernels import dot_form as dot_kernel
+from sixdof_id.kernels.choice import usable_threads
 from sixdof_id.kernels.numpy import geometry, regressor_arrays, sample_major_outputs
 from sixdof_id.kernels.source_hash import source_hash
 
@@ -114,22 +114,8 @@ _torque_regressor = _declare("sx_torque_regressor", _I64, _I64, _I64, *[_P] * 9,
 
 def n_threads(n: int) -> int:
     """Threads for a call on n samples: :data:`THREADS_ENV`, else the usable CPUs, and at
-    most one per :data:`MIN_PER_THREAD` samples."""
-    raw = os.environ.get(THREADS_ENV, "").strip()
-    if raw:
-        if not raw.isdigit() or int(raw) < 1:
-            from sixdof_id.errors import ConfigError  # the CLI reports it in one sentence
-
-            raise ConfigError(
-                f"environment variable {THREADS_ENV}={raw!r}: expected a positive integer"
-            )
-        t = int(raw)
-    else:
-        try:
-            t = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):  # not Linux
-            t = os.cpu_count() or 1
-    return max(1, min(t, n // MIN_PER_THREAD))
+    most one per :data:`MIN_PER_THREAD` samples (``kernels.choice.usable_threads``)."""
+    return usable_threads(THREADS_ENV, n, MIN_PER_THREAD)
 
 
 def _ptr(a) -> int | None:
