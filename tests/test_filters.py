@@ -80,12 +80,13 @@ def test_fit_does_not_import_scipy_signal(tmp_path):
     """The default ``fit`` path (filtering, the cut-off's spectrum) leaves scipy.signal
     unimported where the native kernels are built: its import is most of a short fit's
     time.  (With SIXDOF_ID_NATIVE=0 the filter is scipy's own.)"""
-    import os
     import subprocess
     import sys
 
-    if os.environ.get("SIXDOF_ID_NATIVE", "").strip() == "0":
-        pytest.skip("SIXDOF_ID_NATIVE=0: the filter is scipy.signal's")
+    from native_util import native_skip_reason
+
+    if native_skip_reason() is not None:
+        pytest.skip(f"{native_skip_reason()}: the filter is scipy.signal's")
 
     code = (
         "import sys\n"

@@ -9,10 +9,10 @@ Seeded RNG throughout.
 from __future__ import annotations
 
 import inspect
-import os
 
 import numpy as np
 import pytest
+from native_util import native_skip_reason
 from scipy.spatial.transform import Rotation
 
 from sixdof_id.core import inertia as regressor
@@ -26,15 +26,15 @@ RNG_SEED = 20220499
 @pytest.fixture(params=["compiled", "native"])
 def fast_backend(request):
     """The backends that run the kernels one sample at a time: the compiled one (skipped
-    without numba) and the native one (built at install; required unless SIXDOF_ID_NATIVE=0)."""
+    without numba) and the native one (built at install; ``native_util``)."""
     if request.param == "compiled":
         pytest.importorskip("numba")
         from sixdof_id.kernels import compiled
 
         return compiled
-    if os.environ.get(structured.NATIVE_ENV, "").strip() == "0":
-        pytest.skip("SIXDOF_ID_NATIVE=0")
-    from sixdof_id.kernels import native  # an ImportError here: the install built no C
+    if native_skip_reason() is not None:
+        pytest.skip(native_skip_reason())
+    from sixdof_id.kernels import native
 
     return native
 

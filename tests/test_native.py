@@ -8,16 +8,15 @@ partial block; the choice of backend and its environment switches.  Seeded RNG t
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
+from native_util import native_skip_reason
 
 from sixdof_id.kernels import numpy as knp
 from sixdof_id.wrench import structured
 
-if os.environ.get(structured.NATIVE_ENV, "").strip() == "0":
-    pytest.skip("SIXDOF_ID_NATIVE=0: the native backend is off", allow_module_level=True)
+if native_skip_reason() is not None:
+    pytest.skip(native_skip_reason(), allow_module_level=True)
 
 from sixdof_id.kernels import native  # noqa: E402  (an ImportError: the install built no C)
 
