@@ -140,7 +140,8 @@ def test_the_generator_imports_no_identifier_code():
 def test_every_module_imports():
     """Each module imports in a fresh interpreter, the deepest first (a module that works
     only after another was imported fails here)."""
-    optional = ("sixdof_id.kernels.jit", "sixdof_id.kernels.compiled")  # need numba
+    # need numba, or the C built at install (tests/test_native_build.py imports that one)
+    optional = ("sixdof_id.kernels.jit", "sixdof_id.kernels.compiled", "sixdof_id.kernels.native")
     mods = sorted((m for m in MODS if m not in optional and not m.endswith("__main__")),
                   key=lambda m: (-m.count("."), m))  # fmt: skip
     code = "import importlib, sys\nfor m in sys.argv[1:]:\n    importlib.import_module(m)\n"

@@ -6,8 +6,10 @@ regressor) run side by side in threads, with no copy of their inputs.  Results c
 in the order of the items, so everything after them is as in a serial run.
 
 ``SIXDOF_ID_THREADS`` (a positive integer) caps the threads; 1 runs serially.  The default
-is :data:`MAX_THREADS`, never more than the machine's cores or the items.  Imports the
-standard library only.
+is :data:`MAX_THREADS`, never more than the machine's cores or the items.
+:func:`usable_threads` is the rule of the compiled sample loops (``kernels.native``,
+``kernels.compiled``), which split a long record into ranges, each with its own
+environment variable.  Imports the standard library only (and ``errors`` for a bad value).
 """
 
 from __future__ import annotations
@@ -37,3 +39,22 @@ def thread_map(fn, items) -> list:
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
         return list(pool.map(fn, items))
+
+
+def usable_threads(env: str, n: int, min_per_thread: int) -> int:
+    """Threads for a loop over n samples: the positive integer in the environment variable
+    ``env`` (ConfigError, one sentence, for another value), else the CPUs this process may
+    run on; at most one per ``min_per_thread`` samples, at least one."""
+    raw = os.environ.get(env, "").strip()
+    if raw:
+        if not raw.isdigit() or int(raw) < 1:
+            from sixdof_id.errors import ConfigError  # the CLI reports it in one sentence
+
+            raise ConfigError(f"environment variable {env}={raw!r}: expected a positive integer")
+        t = int(raw)
+    else:
+        try:
+            t = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):  # not Linux
+            t = os.cpu_count() or 1
+    return max(1, min(t, n // min_per_thread))

@@ -1,5 +1,4 @@
-"""Whether the native (C) kernels are used (the ``SIXDOF_ID_NATIVE`` switch, issue 17), and
-how many threads a compiled loop over samples may use.
+"""Whether the native (C) kernels are used: the ``SIXDOF_ID_NATIVE`` switch (issue 17).
 
 :func:`native_module` is asked by ``wrench.structured.select_backend`` (the solve kernels),
 ``wrench.solve`` (the JSON writer) and :mod:`sixdof_id.kernels.filters` (the IIR
@@ -51,22 +50,3 @@ def native_module():
     if wanted:
         raise ImportError(f"the native kernels were not built ({_native_error})")
     return None
-
-
-def usable_threads(env: str, n: int, min_per_thread: int) -> int:
-    """Threads for a loop over n samples: the positive integer in the environment variable
-    ``env`` (ConfigError, one sentence, for another value), else the CPUs this process may
-    run on; at most one per ``min_per_thread`` samples, at least one."""
-    raw = os.environ.get(env, "").strip()
-    if raw:
-        if not raw.isdigit() or int(raw) < 1:
-            from sixdof_id.errors import ConfigError  # the CLI reports it in one sentence
-
-            raise ConfigError(f"environment variable {env}={raw!r}: expected a positive integer")
-        t = int(raw)
-    else:
-        try:
-            t = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):  # not Linux
-            t = os.cpu_count() or 1
-    return max(1, min(t, n // min_per_thread))

@@ -56,11 +56,11 @@ import numpy as np
 from numba.core.errors import NumbaWarning
 from numba.extending import overload
 
+from sixdof_id.core.threads import usable_threads
 from sixdof_id.kernels import body as body_kernels
 from sixdof_id.kernels import cache as kernel_cache
 from sixdof_id.kernels import dot_form as dot_kernel
 from sixdof_id.kernels import ops
-from sixdof_id.kernels.choice import usable_threads
 from sixdof_id.kernels.numpy import (
     geometry,
     regressor_arrays,
@@ -102,7 +102,7 @@ def _njit(**kw):
 
 def n_threads(n: int) -> int:
     """Threads for a call on n samples: :data:`THREADS_ENV`, else the usable CPUs, and at
-    most one per :data:`MIN_PER_THREAD` samples (``kernels.choice.usable_threads``)."""
+    most one per :data:`MIN_PER_THREAD` samples (``core.threads.usable_threads``)."""
     return usable_threads(THREADS_ENV, n, MIN_PER_THREAD)
 
 

@@ -38,9 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
+from sixdof_id.core.threads import usable_threads
 from sixdof_id.kernels import _native  # ImportError where the extension was not built
 from sixdof_id.kernels import dot_form as dot_kernel
-from sixdof_id.kernels.choice import usable_threads
 from sixdof_id.kernels.numpy import geometry, regressor_arrays, sample_major_outputs
 from sixdof_id.kernels.source_hash import source_hash
 
@@ -114,7 +114,7 @@ _torque_regressor = _declare("sx_torque_regressor", _I64, _I64, _I64, *[_P] * 9,
 
 def n_threads(n: int) -> int:
     """Threads for a call on n samples: :data:`THREADS_ENV`, else the usable CPUs, and at
-    most one per :data:`MIN_PER_THREAD` samples (``kernels.choice.usable_threads``)."""
+    most one per :data:`MIN_PER_THREAD` samples (``core.threads.usable_threads``)."""
     return usable_threads(THREADS_ENV, n, MIN_PER_THREAD)
 
 
