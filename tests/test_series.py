@@ -120,3 +120,23 @@ def test_cli_series_bad_name_is_one_sentence(csv_path, tmp_path):
     r = CliRunner().invoke(main, ["solve", str(CONFIG), str(csv_path), "--series", str(csv_path)])
     assert r.exit_code == 2 and "refusing to overwrite" in r.output
     assert csv_path.stat().st_size > 0
+
+
+def test_arrow_columns_from_buffers_keep_values_and_nulls():
+    """``series._column`` (arrow arrays from numpy buffers, no pa.array): floats, integers
+    of any width, booleans of lengths that are no multiple of 8, and nulls where asked."""
+    import pyarrow as pa
+
+    from sixdof_id.report.series import _column
+
+    x = np.array([1.5, -2.0, np.nan, 4.0, 5.0])
+    col = _column(pa, x, ~np.isfinite(x))
+    assert col.type == pa.float64() and col.null_count == 1
+    assert col.to_pylist() == [1.5, -2.0, None, 4.0, 5.0]
+    assert _column(pa, np.array([3, 1, 2], np.int32)).to_pylist() == [3, 1, 2]
+    assert _column(pa, np.array([3, 1, 2], np.int32)).type == pa.int64()
+    flags = np.array([True, False, True, True, False, False, True, False, True, True, False])
+    assert _column(pa, flags).to_pylist() == flags.tolist()
+    assert _column(pa, np.arange(3.0), np.array([False, True, False])).to_pylist() == [
+        0.0, None, 2.0
+    ]  # fmt: skip

@@ -70,12 +70,16 @@ def _column(pa, values, null=None):
     """A pyarrow array over the numpy column ``values`` (float64, int64 or bool), null where
     ``null`` is True, built from its buffers: no copy of a float or int column, and none of
     ``pa.array``'s type inference (which imports pandas, 0.2 s, where it is installed)."""
+    values = np.asarray(values)
+    if values.dtype != bool:  # every other column: float64, or int64 for an integer one
+        integer = np.issubdtype(values.dtype, np.integer)
+        values = values.astype(np.int64 if integer else np.float64, copy=False)
     values = np.ascontiguousarray(values)
     n = len(values)
     if values.dtype == bool:
         kind, data = pa.bool_(), pa.py_buffer(np.packbits(values, bitorder="little"))
     else:
-        kind = pa.float64() if values.dtype == np.float64 else pa.int64()
+        kind = pa.int64() if values.dtype == np.int64 else pa.float64()
         data = pa.py_buffer(values)
     nulls = 0 if null is None else int(np.count_nonzero(null))
     validity = None
