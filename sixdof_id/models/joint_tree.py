@@ -191,6 +191,13 @@ def _states(tree: JointTree, q, qd, qdd):
     return out
 
 
+def _rotation_terms(C0: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(C1, C2) = (C0·ã, C0·ã²) of a revolute joint with the fixed rotation C0 and the unit
+    axis a: its parent-from-link rotation is C0 + sin q·C1 + (1 − cos q)·C2."""
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return C0 @ K, C0 @ (K @ K)
+
+
 def _kinematics_cm(tree: JointTree, q, qd, qdd):
     """The link kinematics of :func:`forward_kinematics` in component-major memory, the
     sample axis last and contiguous: every product is an elementwise operation on whole
@@ -220,8 +227,7 @@ def _kinematics_cm(tree: JointTree, q, qd, qdd):
         C0 = tree.rotation[j]
         revolute = tree.joint_types[j] == REVOLUTE
         if revolute:
-            K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-            C1, C2 = C0 @ K, C0 @ (K @ K)
+            C1, C2 = _rotation_terms(C0, a)
             s, c = np.sin(qT[j]), 1.0 - np.cos(qT[j])
             Rpj = C0[:, :, None] + C1[:, :, None] * s + C2[:, :, None] * c  # (3, 3, n)
             r = np.broadcast_to(tree.translation[j][:, None], (3, n))
@@ -335,8 +341,7 @@ def _native_arrays(tree: JointTree) -> tuple:
     C1 = np.empty_like(C0)
     C2 = np.empty_like(C0)
     for j, a in enumerate(axis):
-        Kx = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-        C1[j], C2[j] = C0[j] @ Kx, C0[j] @ (Kx @ Kx)
+        C1[j], C2[j] = _rotation_terms(C0[j], a)
     ca = np.array([C0[j] @ axis[j] for j in range(nl)]).reshape(nl, 3)
     K, I = np.nonzero(tree.subtree)
     return (
