@@ -953,7 +953,7 @@ def solve_stream(
     structural = structural_analysis(robot)
     # the compiled kernels (True) or the default backend (None): decided once for the whole
     # record, not per chunk
-    use_jit = fast.jit_module(estimate_rows(path) or 0) is not None or None
+    use_jit = True if fast.jit_module(estimate_rows(path) or 0) is not None else None
     stats = None
     times = []
     notes: list[str] = []

@@ -179,11 +179,20 @@ def select_backend(n_samples: int, jit: bool | None = None):
     :func:`jit_module` (a size from which numba's import and cache load pay for
     themselves), else numpy.
     """
+    module = sample_loop_module(n_samples, jit)
+    if module is None:
+        from sixdof_id.kernels import numpy as module
+    return module
+
+
+def sample_loop_module(n_samples: int, jit: bool | None = None):
+    """The backend that runs the kernels one sample at a time for this call — the compiled
+    one (:func:`jit_module`) or, for ``jit`` None, the native one — or None (numpy):
+    :func:`select_backend` without its numpy fallback (``normal_statistics`` builds no
+    regressor arrays on these)."""
     module = jit_module(n_samples, jit)
     if module is None and jit is None:
         module = native_module()
-    if module is None:
-        from sixdof_id.kernels import numpy as module
     return module
 
 
@@ -306,8 +315,8 @@ def normal_statistics(robot, state, force, moment, *, jit: bool | None = None) -
 
     Same arguments as :func:`regressors`; returns the sufficient statistics of every
     per-body least-squares problem, {group: (YᵀY, Yᵀb, bᵀb, n_rows)}, for
-    ``identify.identify_from_statistics``.  With the compiled kernel (jit, see
-    :func:`jit_module`) the sums are accumulated per block of samples and no regressor
+    ``identify.identify_from_statistics``.  With the native or compiled kernels (see
+    :func:`sample_loop_module`) the sums are accumulated per block of samples and no regressor
     array is built; they equal the reference to rounding (summation order only).
     Unweighted rows only (weighted least squares: ``identify.normal_statistics``).
     """
@@ -315,9 +324,7 @@ def normal_statistics(robot, state, force, moment, *, jit: bool | None = None) -
     from sixdof_id.wrench.identify import normal_statistics as from_regressors
 
     n, nb = state.acc.shape[:2]
-    jm = jit_module(n, jit)
-    if jm is None and jit is None:
-        jm = native_module()
+    jm = sample_loop_module(n, jit)
     if jm is None:
         return from_regressors(regressors(robot, state, force, moment, jit=False))
     L, ow, od = raw_state(state)
