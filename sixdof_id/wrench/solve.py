@@ -301,22 +301,23 @@ class _RecordTemplate:
         ]
         self._layouts = {}
         self._scratch = None  # (bytes, keep mask) of the largest block so far
+        self._native_layout = None  # :meth:`_segments`, made on first use
 
     def _layout(self, wt: int, wv: int):
-        """(row bytes, time slot offsets, (value slot offset, k)) for slot widths wt, wv."""
+        """(row bytes, time slot offsets, (value slot offset, k)) for slot widths wt, wv:
+        :meth:`_segments` with each slot a run of wt (time) or wv (value) NUL bytes."""
         if (wt, wv) not in self._layouts:
+            lit, off, slot = self._segments()
             row, time_at, value_at = bytearray(), [], []
-            for rec in self.records:
-                row += b",\n"
-                for piece in rec:
-                    if piece is None:
-                        time_at.append(len(row))
-                        row += b"\0" * wt
-                    elif isinstance(piece, int):
-                        value_at.append((len(row), piece))
-                        row += b"\0" * wv
-                    else:
-                        row += piece
+            for s, k in enumerate(slot.tolist()):
+                row += lit[off[s] : off[s + 1]]
+                if k < 0:
+                    time_at.append(len(row))
+                    row += b"\0" * wt
+                else:
+                    value_at.append((len(row), k))
+                    row += b"\0" * wv
+            row += lit[off[-2] : off[-1]]
             self._layouts[wt, wv] = (np.frombuffer(bytes(row), np.uint8), time_at, value_at)
         return self._layouts[wt, wv]
 
@@ -343,8 +344,9 @@ class _RecordTemplate:
 
     def _segments(self):
         """(literal bytes, segment offsets (nslot + 2), slots (nslot)) of one sample's
-        records for :meth:`fill_native`: slot −1 is the time, k ≥ 0 the k-th value."""
-        if not hasattr(self, "_native_layout"):
+        records (for :meth:`fill_native` and :meth:`_layout`): segment s is
+        lit[off[s]:off[s + 1]], followed by slot s (−1: the time, k ≥ 0: the k-th value)."""
+        if self._native_layout is None:
             lit, off, slot = bytearray(), [0], []
             for rec in self.records:
                 lit += b",\n"
