@@ -148,6 +148,18 @@ def run(kernel, n: int, head: tuple, tail: tuple, min_per_thread: int = MIN_PER_
         raise MemoryError("the native kernels could not allocate their work arrays")
 
 
+def _check_output(a, dtype, what: str) -> None:
+    """ValueError unless ``a`` is a writeable C-contiguous array of ``dtype`` (an array the
+    C writes into)."""
+    if not (a.dtype == dtype and a.flags.c_contiguous and a.flags.writeable):
+        raise ValueError(f"{what} must be a writeable C-contiguous {np.dtype(dtype)} array")
+
+
+def _in_tree_order(parent: np.ndarray) -> bool:
+    """Whether every parent index lies in −1..j−1 (the C recursions read parents first)."""
+    return not ((parent < -1) | (parent >= np.arange(len(parent)))).any()
+
+
 def _inputs(L, *vectors):
     """Λ (n, nb, 4) and the world vectors (n, nb, 3) as C-contiguous float64, their shapes
     checked: the C kernels index them by n and nb, so a mismatch would read past an array
@@ -179,7 +191,7 @@ def _geometry(geo, nb: int) -> tuple:
             or kid.ndim != 1 or kid_ptr[0] != 0 or (np.diff(kid_ptr) < 0).any()
             or kid_ptr[-1] != len(kid) or ((kid < 0) | (kid >= nb)).any()):  # fmt: skip
         raise ValueError(f"the robot arrays do not describe a tree of {nb} bodies")
-    if ((parent < -1) | (parent >= np.arange(nh))).any():
+    if not _in_tree_order(parent):
         raise ValueError("the robot arrays are not in tree order (parent[j] < j)")
     return arrays
 
@@ -266,8 +278,7 @@ def json_records(times: bytes, values: bytes, n: int, k: int, lit: bytes, off, s
     numbers, MemoryError if the scratch could not be allocated."""
     off = _c(off, np.int64)
     slot = _c(slot, np.int64)
-    if out.dtype != np.uint8 or not out.flags.c_contiguous or not out.flags.writeable:
-        raise ValueError("out must be a writeable C-contiguous uint8 array")
+    _check_output(out, np.uint8, "out")
     w = _json_records(times, len(times), values, len(values), n, k, lit, off.ctypes.data,
                       slot.ctypes.data, len(slot), out.ctypes.data, out.size)  # fmt: skip
     if w == -1:
@@ -288,8 +299,7 @@ def sosfilt(sos, x, zi):
     II transposed, same operations); returns y (n, m)."""
     sos = _c(sos)
     x = _c(x)
-    if not (zi.dtype == np.float64 and zi.flags.c_contiguous and zi.flags.writeable):
-        raise ValueError("zi must be a writeable C-contiguous float64 array")
+    _check_output(zi, np.float64, "zi")
     n, m = x.shape
     if zi.shape != (m, len(sos), 2):
         raise ValueError(f"zi must have shape {(m, len(sos), 2)}, got {zi.shape}")
@@ -308,8 +318,7 @@ def torque_regressor(tree_arrays: tuple, q, qd, qdd, out) -> None:
     tree_arrays : (parent, revolute (nl,) int64; axis (nl, 3); C0, C1, C2 (nl, 3, 3); t,
     C0·a (nl, 3); −g (3,); the pairs K, I (P,) int64), from ``joint_tree._native_arrays``.
     q, qd, qdd : (n, nl)."""
-    if not (out.dtype == np.float64 and out.flags.c_contiguous and out.flags.writeable):
-        raise ValueError("out must be a writeable C-contiguous float64 array")
+    _check_output(out, np.float64, "out")
     parent, revolute, axis, C0, C1, C2, t, ca, minus_g, K, I = tree_arrays
     nl = len(parent)
     data = tuple(_c(a) for a in (q, qd, qdd))
@@ -323,8 +332,8 @@ def torque_regressor(tree_arrays: tuple, q, qd, qdd, out) -> None:
     pairs = (_c(K, np.int64), _c(I, np.int64))
     shapes = ((nl,),) * 2 + ((nl, 3), *((nl, 3, 3),) * 3, (nl, 3), (nl, 3), (3,))
     if any(a.shape != sh for a, sh in zip(ints + floats, shapes, strict=True)) or (
-        (ints[0] < -1) | (ints[0] >= np.arange(nl))
-    ).any() or pairs[0].shape != pairs[1].shape or (
+        not _in_tree_order(ints[0])
+    ) or pairs[0].shape != pairs[1].shape or (
         len(pairs[0]) and (min(pairs[0].min(), pairs[1].min()) < 0
                            or max(pairs[0].max(), pairs[1].max()) >= nl)
     ):  # fmt: skip
