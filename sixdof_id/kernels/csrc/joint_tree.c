@@ -12,21 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "body.h"
 #include "native.h"
-
-static inline void cross(const double *a, const double *b, double *o)
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-/* Rᵀ·x: Σ_r R[r, c]·x[r], in r order */
-static inline void mat_t_vec(const double *R, const double *x, double *o)
-{
-    for (int c = 0; c < 3; c++)
-        o[c] = (R[c] * x[0] + R[3 + c] * x[1]) + R[6 + c] * x[2];
-}
 
 int sx_torque_regressor(int64_t i0, int64_t i1, int64_t nl, const int64_t *parent,
                         const int64_t *revolute, const double *axis, const double *C0,
@@ -62,7 +49,7 @@ int sx_torque_regressor(int64_t i0, int64_t i1, int64_t nl, const int64_t *paren
             double w_in[3], wd_in[3], a_in[3];
             const int64_t p = parent[j];
             if (p < 0) {
-                mat_t_vec(Rpj, minus_g, a_in);
+                matTvec(Rpj, minus_g, a_in);
                 for (int e = 0; e < 3; e++)
                     w_in[e] = wd_in[e] = 0.0;
                 memcpy(R, Rpj, sizeof Rpj);
@@ -71,14 +58,14 @@ int sx_torque_regressor(int64_t i0, int64_t i1, int64_t nl, const int64_t *paren
                 const double *Rp = kin + 24 * p, *op = Rp + 9, *wp = Rp + 12, *wdp = Rp + 15,
                              *accp = Rp + 18;
                 double x1[3], x2[3], x3[3], a_o[3];
-                cross(wdp, r, x1);
-                cross(wp, r, x2);
-                cross(wp, x2, x3);
+                cross3(wdp, r, x1);
+                cross3(wp, r, x2);
+                cross3(wp, x2, x3);
                 for (int e = 0; e < 3; e++)
                     a_o[e] = (accp[e] + x1[e]) + x3[e];
-                mat_t_vec(Rpj, wp, w_in);
-                mat_t_vec(Rpj, wdp, wd_in);
-                mat_t_vec(Rpj, a_o, a_in);
+                matTvec(Rpj, wp, w_in);
+                matTvec(Rpj, wdp, wd_in);
+                matTvec(Rpj, a_o, a_in);
                 for (int e = 0; e < 3; e++)
                     for (int b = 0; b < 3; b++)
                         R[3 * e + b] = (Rp[3 * e] * Rpj[b] + Rp[3 * e + 1] * Rpj[3 + b]) +
@@ -88,7 +75,7 @@ int sx_torque_regressor(int64_t i0, int64_t i1, int64_t nl, const int64_t *paren
                                     Rp[3 * e + 2] * r[2]);
             }
             double av[3] = {a[0] * qdj, a[1] * qdj, a[2] * qdj}, x[3];
-            cross(w_in, av, x);
+            cross3(w_in, av, x);
             if (revolute[j]) {
                 for (int e = 0; e < 3; e++) {
                     w[e] = w_in[e] + av[e];
@@ -119,21 +106,21 @@ int sx_torque_regressor(int64_t i0, int64_t i1, int64_t nl, const int64_t *paren
             if (pris)
                 memcpy(lever, uk, sizeof lever);
             else
-                cross(d, uk, lever);
-            mat_t_vec(Ri, lever, lf);
-            mat_t_vec(Ri, uk, ln);
+                cross3(d, uk, lever);
+            matTvec(Ri, lever, lf);
+            matTvec(Ri, uk, ln);
             if (pris)
                 ln[0] = ln[1] = ln[2] = 0.0;
             double *o10 = row + k * p_row + 10 * i;
             o10[0] = (lf[0] * ai[0] + lf[1] * ai[1]) + lf[2] * ai[2];
             double c1[3], c2[3], c3[3], c4[3], v[3];
-            cross(lf, wdi, c1);
-            cross(wi, lf, c2);
-            cross(wi, c2, c3);
-            cross(ai, ln, c4);
+            cross3(lf, wdi, c1);
+            cross3(wi, lf, c2);
+            cross3(wi, c2, c3);
+            cross3(ai, ln, c4);
             for (int e = 0; e < 3; e++)
                 o10[1 + e] = (c1[e] + c3[e]) + c4[e];
-            cross(ln, wi, v);
+            cross3(ln, wi, v);
             static const int XY[6][2] = {{0, 0}, {0, 1}, {1, 1}, {0, 2}, {1, 2}, {2, 2}};
             for (int c = 0; c < 6; c++) {
                 const int xx = XY[c][0], yy = XY[c][1];
